@@ -1,0 +1,19 @@
+"""evride: ride comfort and battery degradation of a battery-electric vehicle with active suspension.
+
+The package implements, and goes past, the study "Integrated Optimization of Ride Comfort and
+Battery Degradation in Pure Electric Vehicles with Active Suspension" (ASE 2026): a backward
+EV powertrain over standard drive cycles, an ADVISOR RINT battery with capacity fade, a 7-DOF
+full car with four fuzzy corner controllers on ISO 8608 roads, ISO 2631-1 comfort, and a GA
+that tunes the fuzzy membership functions.
+"""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from . import cycles, errors, params  # noqa: E402
+from .config import load_config  # noqa: E402
+from .params import Parameters, get_parameter_set  # noqa: E402
+
+__all__ = ["Parameters", "__version__", "cycles", "errors", "get_parameter_set", "load_config",
+           "params"]

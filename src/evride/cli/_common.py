@@ -1,0 +1,91 @@
+"""Options and output helpers shared by the sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..config import load_config
+from ..params import Parameters
+
+
+def add_config_option(p: argparse.ArgumentParser) -> None:
+    """``--config FILE.toml`` (overrides of the paper parameter set)."""
+    p.add_argument("--config", metavar="FILE", type=Path, default=None,
+                   help="TOML file overriding parameters of the 'paper' set")
+
+
+def add_output_options(p: argparse.ArgumentParser, *, json_flag: bool = True) -> None:
+    """``--out DIR`` and ``--json``."""
+    p.add_argument("--out", metavar="DIR", type=Path, default=None,
+                   help="write time series and summary into this folder (atomically)")
+    if json_flag:
+        p.add_argument("--json", action="store_true",
+                       help="print one JSON object of metrics on stdout instead of a table")
+
+
+def add_seed_option(p: argparse.ArgumentParser, default: int = 1) -> None:
+    """``--seed N``."""
+    p.add_argument("--seed", type=int, default=default, metavar="N",
+                   help=f"random seed of the road profile and the GA (default {default})")
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite float > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number > 0")
+    return v
+
+
+def unit_float(text: str) -> float:
+    """argparse type: a float in [0, 1]."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in [0, 1]")
+    return v
+
+
+def params_from_args(args: argparse.Namespace) -> Parameters:
+    """Parameters from ``--config`` (or the paper set)."""
+    return load_config(getattr(args, "config", None))
+
+
+def print_json(obj: Any) -> None:
+    """One JSON object on stdout."""
+    from ..io import _json_default
+
+    json.dump(obj, sys.stdout, indent=2, default=_json_default)
+    sys.stdout.write("\n")
+
+
+def print_table(title: str, rows: list[tuple[str, Any]]) -> None:
+    """A two-column table on stdout (rich)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=title, show_header=True, header_style="bold")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    for k, v in rows:
+        table.add_row(k, _fmt(v))
+    Console(soft_wrap=True).print(table)
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, float):
+        if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e6):
+            return f"{v:.4e}"
+        return f"{v:.4f}".rstrip("0").rstrip(".") if abs(v) < 1e3 else f"{v:.1f}"
+    return str(v)

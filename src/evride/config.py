@@ -1,0 +1,127 @@
+"""TOML configuration files ↔ :class:`~evride.params.Parameters`.
+
+A config file overrides any parameter of a named set::
+
+    base = "paper"          # optional, default "paper"
+    [road]
+    iso_class = "B"
+    [suspension]
+    sprung_mass_kg = 1400.0
+
+Values are type-checked with pydantic at this I/O edge (STYLE §2); physical checks are the
+dataclasses' own. Any error names the key path, e.g. ``suspension.sprung_mass_kg``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import typing
+from pathlib import Path
+from typing import Any
+
+import pydantic
+
+from .errors import ConfigError, ParameterError
+from .params import SECTION_TYPES, Parameters, get_parameter_set
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["apply_overrides", "dump_toml", "load_config", "read_toml"]
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Read a TOML file, turning I/O and syntax errors into :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"config path {str(p)!r} is a folder, expected a .toml file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+
+
+_ADAPTERS: dict[Any, pydantic.TypeAdapter[Any]] = {}
+
+
+def _coerce(value: Any, annotation: Any, key: str) -> Any:
+    adapter = _ADAPTERS.get(annotation)
+    if adapter is None:
+        adapter = _ADAPTERS[annotation] = pydantic.TypeAdapter(annotation)
+    try:
+        # strict for bool/int/str so that "1" is not silently a number; floats accept ints
+        return adapter.validate_python(value, strict=annotation is not float)
+    except pydantic.ValidationError as exc:
+        msg = exc.errors()[0]["msg"]
+        raise ConfigError(f"{key}: invalid value {value!r} ({msg})") from None
+
+
+def apply_overrides(params: Parameters, overrides: dict[str, Any], *, source: str = "config") -> Parameters:
+    """Return ``params`` with the nested ``overrides`` applied and validated.
+
+    Raises
+    ------
+    ConfigError
+        On an unknown section or key, a value of the wrong type, or a non-physical value;
+        the message names the key path.
+    """
+    changes: dict[str, dict[str, Any]] = {}
+    for section, body in overrides.items():
+        if section not in SECTION_TYPES:
+            raise ConfigError(
+                f"{source}: unknown section [{section}]; allowed: {', '.join(SECTION_TYPES)}"
+            )
+        if not isinstance(body, dict):
+            raise ConfigError(f"{source}: [{section}] must be a table of key = value pairs")
+        cls = SECTION_TYPES[section]
+        hints = typing.get_type_hints(cls)
+        names = {f.name for f in dataclasses.fields(cls)}
+        for key, value in body.items():
+            if key not in names:
+                import difflib
+
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f" (did you mean {close[0]!r}?)" if close else ""
+                raise ConfigError(f"{source}: unknown key {section}.{key}{hint}")
+            changes.setdefault(section, {})[key] = _coerce(value, hints[key], f"{section}.{key}")
+    new = {}
+    for section, ch in changes.items():
+        try:
+            new[section] = dataclasses.replace(getattr(params, section), **ch)
+        except ParameterError as exc:
+            keys = ", ".join(f"{section}.{k}" for k in ch)
+            raise ConfigError(f"{source}: invalid value in {keys}: {exc}") from None
+    return dataclasses.replace(params, **new)
+
+
+def load_config(path: str | Path | None, base: str = "paper") -> Parameters:
+    """Build :class:`Parameters` from a named set and an optional TOML file.
+
+    The file may name its own base set with a top-level ``base = "..."`` key.
+    """
+    if path is None:
+        return get_parameter_set(base)
+    data = read_toml(path)
+    base_name = data.pop("base", base)
+    if not isinstance(base_name, str):
+        raise ConfigError(f"{path}: base must be a string naming a parameter set")
+    try:
+        params = get_parameter_set(base_name)
+    except ParameterError as exc:
+        raise ConfigError(f"{path}: base: {exc}") from None
+    return apply_overrides(params, data, source=str(path))
+
+
+def dump_toml(params: Parameters, base: str = "paper") -> str:
+    """Full parameter set as TOML text (round-trips through :func:`load_config`)."""
+    import tomli_w
+
+    doc: dict[str, Any] = {"base": base}
+    doc.update(params.to_dict())
+    return tomli_w.dumps(doc)

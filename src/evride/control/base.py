@@ -1,0 +1,102 @@
+"""Controllers as plain batched data the compiled kernel can take.
+
+A :class:`ControllerBatch` holds P candidate controllers of one kind. The kernel reads the
+arrays directly; nothing here is called inside the time loop.
+
+Conventions (DESIGN §3–4): the actuator force F_i acts between body corner i and wheel i,
+positive pushes the body up; corner order is FL, FR, RL, RR.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+PASSIVE = 0
+SKYHOOK = 1
+FUZZY = 2
+KIND_NAMES = {PASSIVE: "passive", SKYHOOK: "skyhook", FUZZY: "fuzzy"}
+CONTROLLER_NAMES = tuple(KIND_NAMES.values())
+
+__all__ = ["CONTROLLER_NAMES", "FUZZY", "PASSIVE", "SKYHOOK", "ControllerBatch"]
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerBatch:
+    """P controllers of one kind, as arrays.
+
+    Attributes
+    ----------
+    kind : int
+        ``PASSIVE`` (nominal spring, no actuator), ``SKYHOOK`` (F = −c_sh·ż_s,i, Eq. 9) or
+        ``FUZZY`` (F = −u·F_max, u from the compiled Mamdani surface).
+    skyhook_damping_Ns_per_m : numpy.ndarray, shape (P,)
+        c_sh per candidate (used by ``SKYHOOK``).
+    surfaces : numpy.ndarray, shape (P, n, n)
+        Fuzzy output u on the uniform grid ``linspace(-1, 1, n)`` of both inputs:
+        ``surfaces[p, i, j] = u(d = grid[i], Dd = grid[j])`` (Table 4: rows d, columns Dd).
+        Shape (P, 1, 1) of zeros for other kinds.
+    velocity_scale_m_per_s, acceleration_scale_m_per_s2, max_force_N : float
+        Fuzzy input scales and output force scale.
+    genes : numpy.ndarray or None, shape (P, 15)
+        The GA genes the surfaces were built from (fuzzy only), kept for reporting.
+    """
+
+    kind: int
+    skyhook_damping_Ns_per_m: np.ndarray
+    surfaces: np.ndarray
+    velocity_scale_m_per_s: float = 1.0
+    acceleration_scale_m_per_s2: float = 1.0
+    max_force_N: float = 0.0
+    genes: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KIND_NAMES:
+            raise ParameterError(f"controller kind {self.kind!r} unknown; allowed {KIND_NAMES}")
+        c = np.ascontiguousarray(self.skyhook_damping_Ns_per_m, dtype=np.float64).reshape(-1)
+        s = np.ascontiguousarray(self.surfaces, dtype=np.float64)
+        if s.ndim != 3 or s.shape[0] != c.shape[0] or s.shape[1] != s.shape[2]:
+            raise ParameterError(
+                f"ControllerBatch: surfaces shape {s.shape} must be (P, n, n) with P = {c.shape[0]}"
+            )
+        object.__setattr__(self, "skyhook_damping_Ns_per_m", c)
+        object.__setattr__(self, "surfaces", s)
+
+    @property
+    def size(self) -> int:
+        """Number of candidates P."""
+        return int(self.skyhook_damping_Ns_per_m.shape[0])
+
+    @property
+    def name(self) -> str:
+        """``"passive"``, ``"skyhook"`` or ``"fuzzy"``."""
+        return KIND_NAMES[self.kind]
+
+    def select(self, index: int | slice | np.ndarray) -> ControllerBatch:
+        """A sub-batch (e.g. one candidate as a batch of 1)."""
+        idx = np.atleast_1d(np.arange(self.size)[index])
+        return ControllerBatch(
+            kind=self.kind,
+            skyhook_damping_Ns_per_m=self.skyhook_damping_Ns_per_m[idx],
+            surfaces=self.surfaces[idx],
+            velocity_scale_m_per_s=self.velocity_scale_m_per_s,
+            acceleration_scale_m_per_s2=self.acceleration_scale_m_per_s2,
+            max_force_N=self.max_force_N,
+            genes=None if self.genes is None else self.genes[idx],
+        )
+
+    @classmethod
+    def passive(cls, size: int = 1) -> ControllerBatch:
+        """``size`` passive cars (nominal spring, no actuator)."""
+        return cls(PASSIVE, np.zeros(size), np.zeros((size, 1, 1)))
+
+    @classmethod
+    def skyhook(cls, damping_Ns_per_m: float | np.ndarray) -> ControllerBatch:
+        """Skyhook controllers F_i = −c_sh·ż_s,i (paper Eq. 9) with one c_sh per candidate."""
+        c = np.atleast_1d(np.asarray(damping_Ns_per_m, dtype=float))
+        if not np.all(np.isfinite(c)) or np.any(c < 0):
+            raise ParameterError(f"skyhook damping {c.tolist()} N·s/m must be finite and >= 0")
+        return cls(SKYHOOK, c, np.zeros((c.size, 1, 1)))

@@ -1,0 +1,14 @@
+"""Drive cycles: bundled UDDS, NEDC and WLTC class 3b, and user CSV files.
+
+>>> from evride import cycles
+>>> c = cycles.load("wltc3")
+>>> round(c.stats().distance_km, 2)
+23.27
+"""
+
+from __future__ import annotations
+
+from .cycle import CycleStats, DriveCycle
+from .loader import BUILTIN_CYCLES, builtin_names, load, load_csv
+
+__all__ = ["BUILTIN_CYCLES", "CycleStats", "DriveCycle", "builtin_names", "load", "load_csv"]

@@ -1,0 +1,149 @@
+"""The :class:`DriveCycle` container and its Table-2 statistics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ParameterError
+
+KMH = 3.6
+
+
+@dataclass(frozen=True)
+class CycleStats:
+    """Paper Table 2 quantities of a drive cycle.
+
+    Attributes
+    ----------
+    duration_s, distance_km, max_speed_kmh, mean_speed_kmh : float
+        Duration, trapezoidal distance, maximum speed and average speed including stops.
+    idle_time_s : float
+        Time in intervals whose both ends are below ``idle_threshold_kmh`` (standing time).
+    idle_threshold_kmh : float
+        Threshold used for idle time and stops (0.1 km/h, as PROVENANCE.md).
+    n_stops : int
+        Number of moving → standing transitions.
+    """
+
+    duration_s: float
+    distance_km: float
+    max_speed_kmh: float
+    mean_speed_kmh: float
+    idle_time_s: float
+    idle_threshold_kmh: float
+    n_stops: int
+
+    def as_dict(self) -> dict[str, float | int]:
+        """Plain dict of the statistics."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True, eq=False)
+class DriveCycle:
+    """A speed-versus-time trace.
+
+    Parameters
+    ----------
+    time_s : numpy.ndarray
+        Strictly increasing sample times (s), starting anywhere (shifted to 0 on load).
+    speed_m_per_s : numpy.ndarray
+        Vehicle speed (m/s), finite and >= 0.
+    name : str
+        Short name (``"udds"``, or the file stem of a CSV).
+    source : str
+        Where the trace came from (bundled provenance or file path).
+    """
+
+    time_s: np.ndarray
+    speed_m_per_s: np.ndarray
+    name: str = "cycle"
+    source: str = ""
+    _distance: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        t = np.ascontiguousarray(self.time_s, dtype=float)
+        v = np.ascontiguousarray(self.speed_m_per_s, dtype=float)
+        if t.ndim != 1 or t.shape != v.shape or t.size < 2:
+            raise ParameterError("DriveCycle needs 1-D time and speed arrays of equal length >= 2")
+        if not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
+            raise ParameterError("DriveCycle.time_s must be finite and strictly increasing")
+        if not np.all(np.isfinite(v)) or np.any(v < 0):
+            raise ParameterError("DriveCycle.speed_m_per_s must be finite and >= 0")
+        t.setflags(write=False)
+        v.setflags(write=False)
+        object.__setattr__(self, "time_s", t)
+        object.__setattr__(self, "speed_m_per_s", v)
+        d = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+        d.setflags(write=False)
+        object.__setattr__(self, "_distance", d)
+
+    def __len__(self) -> int:
+        return self.time_s.size
+
+    @property
+    def duration_s(self) -> float:
+        """Cycle duration (s)."""
+        return float(self.time_s[-1] - self.time_s[0])
+
+    @property
+    def distance_m(self) -> np.ndarray:
+        """Travelled distance at each sample, trapezoidal rule (m)."""
+        return self._distance
+
+    @property
+    def speed_kmh(self) -> np.ndarray:
+        """Speed in km/h."""
+        return self.speed_m_per_s * KMH
+
+    def acceleration_m_per_s2(self) -> np.ndarray:
+        """Acceleration at each sample by central differences (one-sided at the ends), m/s²."""
+        return np.gradient(self.speed_m_per_s, self.time_s)
+
+    def stats(self, idle_threshold_kmh: float = 0.1) -> CycleStats:
+        """Table 2 statistics of the cycle.
+
+        Parameters
+        ----------
+        idle_threshold_kmh : float
+            Speeds below this count as standing (PROVENANCE.md uses 0.1 km/h).
+        """
+        v_kmh = self.speed_kmh
+        standing = v_kmh < idle_threshold_kmh
+        dt = np.diff(self.time_s)
+        idle = float(np.sum(dt[standing[1:] & standing[:-1]]))
+        stops = int(np.sum(~standing[:-1] & standing[1:]))
+        dist_km = float(self._distance[-1] / 1000.0)
+        return CycleStats(
+            duration_s=self.duration_s,
+            distance_km=dist_km,
+            max_speed_kmh=float(v_kmh.max()),
+            mean_speed_kmh=dist_km / (self.duration_s / 3600.0),
+            idle_time_s=idle,
+            idle_threshold_kmh=idle_threshold_kmh,
+            n_stops=stops,
+        )
+
+    def resample(self, dt_s: float) -> DriveCycle:
+        """Linearly interpolated copy on a uniform grid of step ``dt_s`` (s)."""
+        if not (np.isfinite(dt_s) and dt_s > 0):
+            raise ParameterError(f"resample: dt_s={dt_s} s must be > 0")
+        n = int(np.floor(self.duration_s / dt_s + 1e-9)) + 1
+        t = self.time_s[0] + dt_s * np.arange(n)
+        v = np.interp(t, self.time_s, self.speed_m_per_s)
+        return DriveCycle(t, v, name=self.name, source=self.source)
+
+    def speed_at(self, t_s: np.ndarray | float) -> np.ndarray:
+        """Linearly interpolated speed (m/s) at times ``t_s``."""
+        return np.interp(t_s, self.time_s, self.speed_m_per_s)
+
+    def head(self, duration_s: float) -> DriveCycle:
+        """The first ``duration_s`` seconds of the cycle (for short runs and tests)."""
+        if not duration_s > 0:
+            raise ParameterError(f"head: duration_s={duration_s} must be > 0")
+        keep = self.time_s <= self.time_s[0] + duration_s + 1e-9
+        if keep.sum() < 2:
+            raise ParameterError(f"head: duration_s={duration_s} keeps fewer than 2 samples")
+        return DriveCycle(self.time_s[keep], self.speed_m_per_s[keep],
+                          name=f"{self.name}[:{duration_s:g}s]", source=self.source)

@@ -1,0 +1,132 @@
+"""Parameters: frozen dataclasses of SI values, and the named, cited parameter sets.
+
+The top-level :class:`Parameters` groups one dataclass per component. Named sets are
+functions returning a :class:`Parameters`; :func:`get_parameter_set` looks them up and
+suggests close matches for a misspelt name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ParameterError
+from .battery import AgingParams, BatteryParams
+from .control import ControlParams
+from .motor import MotorParams
+from .optimize import ObjectiveParams, OptimizerParams
+from .road import RoadParams
+from .simulation import SimulationParams
+from .suspension import SuspensionParams
+from .vehicle import VehicleParams
+
+__all__ = [
+    "AgingParams",
+    "BatteryParams",
+    "ControlParams",
+    "MotorParams",
+    "ObjectiveParams",
+    "OptimizerParams",
+    "Parameters",
+    "RoadParams",
+    "SimulationParams",
+    "SuspensionParams",
+    "VehicleParams",
+    "get_parameter_set",
+    "parameter_set_names",
+]
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """All parameters of one study, one frozen dataclass per component."""
+
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+    motor: MotorParams = field(default_factory=MotorParams)
+    battery: BatteryParams = field(default_factory=BatteryParams)
+    aging: AgingParams = field(default_factory=AgingParams)
+    suspension: SuspensionParams = field(default_factory=SuspensionParams)
+    control: ControlParams = field(default_factory=ControlParams)
+    road: RoadParams = field(default_factory=RoadParams)
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+    objective: ObjectiveParams = field(default_factory=ObjectiveParams)
+    optimizer: OptimizerParams = field(default_factory=OptimizerParams)
+
+    def replace(self, **sections: dict[str, Any]) -> Parameters:
+        """Return a copy with fields of the named sections replaced.
+
+        Examples
+        --------
+        >>> p = get_parameter_set("paper").replace(road={"iso_class": "B"})
+        >>> p.road.iso_class
+        'B'
+        """
+        new = {}
+        for name, changes in sections.items():
+            if name not in SECTION_TYPES:
+                raise ParameterError(
+                    f"unknown parameter section {name!r}; allowed: {', '.join(SECTION_TYPES)}"
+                )
+            current = getattr(self, name)
+            unknown = set(changes) - {f.name for f in dataclasses.fields(current)}
+            if unknown:
+                raise ParameterError(
+                    f"unknown key(s) {sorted(unknown)} in section {name!r}"
+                )
+            new[name] = dataclasses.replace(current, **changes)
+        return dataclasses.replace(self, **new)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested plain-Python dict (TOML/JSON-ready: tuples become lists)."""
+        out: dict[str, dict[str, Any]] = {}
+        for f in dataclasses.fields(self):
+            sec = getattr(self, f.name)
+            out[f.name] = {
+                g.name: list(v) if isinstance(v := getattr(sec, g.name), tuple) else v
+                for g in dataclasses.fields(sec)
+            }
+        return out
+
+
+SECTION_TYPES: dict[str, type] = {f.name: f.default_factory for f in dataclasses.fields(Parameters)}  # type: ignore[misc]
+
+
+def paper() -> Parameters:
+    """The seed paper's parameter set.
+
+    Table 1 (vehicle, battery, motor) and Table 3 (ride model) as published, with the fills of
+    DESIGN §4 where the paper is silent: geometry a = 1.25 m, b = 1.38 m, tracks 1.50 m
+    (MODEL_FACTS §6); driveline ratio 7.5, wheel radius 0.30 m, η_T = 0.97; ADVISOR
+    ``ESS_LI7_temp`` RINT pack 114S × 7.107 (MODEL_FACTS §4.3); PMSM loss-model map (§5.3);
+    Cordoba-Arenas 2015 fade (§3.1); ISO 8608 class A road with the paper's zero-input stops.
+    """
+    return Parameters()
+
+
+_SETS: dict[str, Callable[[], Parameters]] = {"paper": paper}
+
+
+def parameter_set_names() -> list[str]:
+    """Names of the registered parameter sets."""
+    return sorted(_SETS)
+
+
+def get_parameter_set(name: str) -> Parameters:
+    """Return the named parameter set.
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is unknown; the message lists the valid names and close matches.
+    """
+    key = name.strip().lower()
+    if key not in _SETS:
+        close = difflib.get_close_matches(key, _SETS, n=3)
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        raise ParameterError(
+            f"unknown parameter set {name!r}{hint}; allowed: {', '.join(parameter_set_names())}"
+        )
+    return _SETS[key]()

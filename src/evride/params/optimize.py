@@ -1,0 +1,70 @@
+"""Objective (paper Eq. 16) and genetic-algorithm settings (paper §4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+from ._checks import check_nonnegative, check_positive, check_range
+
+
+@dataclass(frozen=True)
+class ObjectiveParams:
+    """Weights of the five normalised terms of J (DESIGN §4; paper default 1 each).
+
+    Attributes
+    ----------
+    w_ride, w_travel_front, w_travel_rear, w_soc, w_qloss : float
+        Weights of RI, front/rear max travel, (1 − SOC_end)/SOC_init and Q_loss terms.
+    divergence_penalty : float
+        Finite cost given to a candidate whose states diverged.
+    """
+
+    w_ride: float = 1.0
+    w_travel_front: float = 1.0
+    w_travel_rear: float = 1.0
+    w_soc: float = 1.0
+    w_qloss: float = 1.0
+    divergence_penalty: float = 100.0
+
+    def __post_init__(self) -> None:
+        check_nonnegative(self, "w_ride", "w_travel_front", "w_travel_rear", "w_soc", "w_qloss")
+        check_positive(self, "divergence_penalty")
+
+
+@dataclass(frozen=True)
+class OptimizerParams:
+    """pymoo GA settings.
+
+    Attributes
+    ----------
+    population_size : int
+        Individuals per generation (default 40).
+    generations : int
+        Maximum number of generations (default 40).
+    stall_generations : int
+        Stop when the best J improved by less than ``stall_tolerance`` over this many generations.
+    stall_tolerance : float
+        Relative improvement counted as progress.
+    crossover_eta, mutation_eta : float
+        Distribution indices of SBX crossover and polynomial mutation.
+    crossover_prob : float
+        SBX crossover probability.
+    """
+
+    population_size: int = 40
+    generations: int = 40
+    stall_generations: int = 10
+    stall_tolerance: float = 1e-5
+    crossover_eta: float = 15.0
+    mutation_eta: float = 20.0
+    crossover_prob: float = 0.9
+
+    def __post_init__(self) -> None:
+        for name, lo in (("population_size", 2), ("generations", 1), ("stall_generations", 1)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise ParameterError(f"OptimizerParams.{name}={v!r} must be an integer >= {lo}")
+        check_nonnegative(self, "stall_tolerance")
+        check_positive(self, "crossover_eta", "mutation_eta")
+        check_range(self, "crossover_prob", 0.0, 1.0)

@@ -1,0 +1,90 @@
+"""Full-car (7-DOF) ride-model parameters (paper Table 3; DESIGN §4; MODEL_FACTS §6)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+from ._checks import check_positive, check_range
+
+
+@dataclass(frozen=True)
+class SuspensionParams:
+    """Full-car body, wheels, springs, dampers, tyres, geometry and actuators. SI units.
+
+    Attributes
+    ----------
+    sprung_mass_kg : float
+        Table 3: 1376 kg (kept as published although it exceeds Table 1's 1144 kg; DESIGN §4).
+    roll_inertia_kg_m2, pitch_inertia_kg_m2 : float
+        Table 3: I_x = 484, I_y = 2344 kg·m².
+    unsprung_mass_front_kg, unsprung_mass_rear_kg : float
+        Per corner, Table 3: 40 / 40 kg.
+    tyre_stiffness_front_N_per_m, tyre_stiffness_rear_N_per_m : float
+        Table 3: 182087 N/m.
+    spring_front_N_per_m, spring_rear_N_per_m : float
+        Nominal (passive) springs, Table 3: 10492 / 9560 N/m.
+    damper_front_Ns_per_m, damper_rear_Ns_per_m : float
+        Table 3: 500 / 500 N·s/m.
+    wheelbase_m : float
+        L = 2.63 m (paper §2.3).
+    cg_to_front_axle_m : float
+        a = 1.25 m (MODEL_FACTS §6, derived from equal corner frequencies); b = L − a.
+    track_front_m, track_rear_m : float
+        1.50 m (MODEL_FACTS §6, UNCONFIRMED typical value).
+    active_spring_factor : float
+        Spring multiplier in the active case (paper §3: 0.75).
+    actuator_time_constant_s : float
+        First-order lag from command to force (DESIGN §3: 10 ms).
+    actuator_efficiency_motoring, actuator_efficiency_generating : float
+        Electrical conversion (DESIGN §3: 0.85 / 0.85).
+    tyre_liftoff : bool
+        Model the tyre's lack of tensile force (paper Eq. 8).
+    gravity_m_per_s2 : float
+        g, for the static tyre loads that decide lift-off.
+    """
+
+    sprung_mass_kg: float = 1376.0
+    roll_inertia_kg_m2: float = 484.0
+    pitch_inertia_kg_m2: float = 2344.0
+    unsprung_mass_front_kg: float = 40.0
+    unsprung_mass_rear_kg: float = 40.0
+    tyre_stiffness_front_N_per_m: float = 182087.0
+    tyre_stiffness_rear_N_per_m: float = 182087.0
+    spring_front_N_per_m: float = 10492.0
+    spring_rear_N_per_m: float = 9560.0
+    damper_front_Ns_per_m: float = 500.0
+    damper_rear_Ns_per_m: float = 500.0
+    wheelbase_m: float = 2.63
+    cg_to_front_axle_m: float = 1.25
+    track_front_m: float = 1.50
+    track_rear_m: float = 1.50
+    active_spring_factor: float = 0.75
+    actuator_time_constant_s: float = 0.010
+    actuator_efficiency_motoring: float = 0.85
+    actuator_efficiency_generating: float = 0.85
+    tyre_liftoff: bool = True
+    gravity_m_per_s2: float = 9.81
+
+    def __post_init__(self) -> None:
+        check_positive(
+            self, "sprung_mass_kg", "roll_inertia_kg_m2", "pitch_inertia_kg_m2",
+            "unsprung_mass_front_kg", "unsprung_mass_rear_kg", "tyre_stiffness_front_N_per_m",
+            "tyre_stiffness_rear_N_per_m", "spring_front_N_per_m", "spring_rear_N_per_m",
+            "damper_front_Ns_per_m", "damper_rear_Ns_per_m", "wheelbase_m",
+            "cg_to_front_axle_m", "track_front_m", "track_rear_m", "actuator_time_constant_s",
+            "gravity_m_per_s2",
+        )
+        if not self.cg_to_front_axle_m < self.wheelbase_m:
+            raise ParameterError(
+                f"SuspensionParams.cg_to_front_axle_m={self.cg_to_front_axle_m} m must be below "
+                f"wheelbase_m={self.wheelbase_m} m"
+            )
+        check_range(self, "active_spring_factor", 0.0, 2.0, lo_open=True)
+        check_range(self, "actuator_efficiency_motoring", 0.0, 1.0, lo_open=True)
+        check_range(self, "actuator_efficiency_generating", 0.0, 1.0)
+
+    @property
+    def cg_to_rear_axle_m(self) -> float:
+        """b = L − a (m)."""
+        return self.wheelbase_m - self.cg_to_front_axle_m
