@@ -55,8 +55,9 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
     if adapter is None:
         adapter = _ADAPTERS[annotation] = pydantic.TypeAdapter(annotation)
     try:
-        # strict for bool/int/str so that "1" is not silently a number; floats accept ints
-        return adapter.validate_python(value, strict=annotation is not float)
+        # strict for bool/int/str so that "1" is not silently a number; floats accept ints and
+        # tuples accept TOML arrays (lax mode)
+        return adapter.validate_python(value, strict=annotation in (bool, int, str))
     except pydantic.ValidationError as exc:
         msg = exc.errors()[0]["msg"]
         raise ConfigError(f"{key}: invalid value {value!r} ({msg})") from None

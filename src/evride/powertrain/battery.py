@@ -1,0 +1,440 @@
+"""ADVISOR RINT battery pack with the ``ESS_LI7_temp`` cell tables (paper §2.1).
+
+The pack is an ideal source V_oc(SOC, T) in series with a resistance R(SOC, T), with separate
+discharge and charge resistances (MODEL_FACTS §4). Per-cell table values are scaled to the
+pack as ADVISOR does: V_oc × n_series, R × n_series / capacity_scale, capacity
+7.035 Ah × capacity_scale (at 25 °C; the C/3 capacity and the coulombic efficiency are
+interpolated in temperature too). The temperature is fixed (``BatteryParams.temperature_C``);
+the tables are linear in T between their 0/25/41 °C rows and linear in SOC.
+
+For a terminal power request P the current is the smaller root of P = V_oc·I − R·I²,
+
+    I = (V_oc − sqrt(V_oc² − 4RP)) / (2R) = 2P / (V_oc + sqrt(V_oc² − 4RP)),
+
+(the second form is used: it has no cancellation at small P), with R = R_dis for P ≥ 0 and
+R_chg for P < 0. Requests the pack cannot meet are limited and flagged, never silently
+clipped: the pack power limits, the matched-load maximum V_oc²/(4R), the minimum and maximum
+terminal voltage, and the SOC window. SOC is counted in coulombs with the coulombic
+efficiency applied to charge. The step loop is one compiled (numba) function over
+(P candidates, N−1 intervals), so a GA population of 64 over an 1800 s cycle takes well under
+a millisecond per candidate.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import ParameterError
+from ..params import BatteryParams, Parameters
+from ._data import read_reference_csv
+
+__all__ = [
+    "BATTERY_FLAGS",
+    "CELL_CAPACITY_25C_AH",
+    "BatteryTrace",
+    "PackTables",
+    "pack_tables",
+    "simulate_battery",
+]
+
+_TABLES_FILE = "advisor_ESS_LI7_temp_cell_tables.csv"
+_SCALARS_FILE = "advisor_ESS_LI7_temp_scalars.csv"
+
+#: rated C/3 capacity of one ``ESS_LI7_temp`` cell at 25 °C (Ah)
+CELL_CAPACITY_25C_AH = 7.035
+
+# Limit-event bits of BatteryTrace.flags
+_DISCHARGE_POWER = 1
+_MATCHED_LOAD = 2
+_MIN_VOLTAGE = 4
+_CHARGE_POWER = 8
+_MAX_VOLTAGE = 16
+_SOC_MIN = 32
+_SOC_MAX = 64
+
+#: name -> bit of :attr:`BatteryTrace.flags`
+BATTERY_FLAGS: dict[str, int] = {
+    "discharge_power": _DISCHARGE_POWER,
+    "matched_load": _MATCHED_LOAD,
+    "min_voltage": _MIN_VOLTAGE,
+    "charge_power": _CHARGE_POWER,
+    "max_voltage": _MAX_VOLTAGE,
+    "soc_min": _SOC_MIN,
+    "soc_max": _SOC_MAX,
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _cell_tables() -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], np.ndarray,
+                            np.ndarray, np.ndarray]:
+    """Per-cell tables: soc (7,), temp (3,), {Voc, R_dis, R_chg}: (3, 7), temps, cap, eta_c."""
+    header, rows = read_reference_csv(_TABLES_FILE)
+    soc = np.array([float(h.removeprefix("soc_")) for h in header[3:]])
+    temps = sorted({float(r[2]) for r in rows})
+    tables: dict[str, np.ndarray] = {}
+    for name in ("Voc", "R_dis", "R_chg"):
+        by_t = {float(r[2]): [float(c) for c in r[3:]] for r in rows if r[0] == name}
+        tables[name] = np.array([by_t[t] for t in temps])
+    h2, rows2 = read_reference_csv(_SCALARS_FILE)
+    s_temp = np.array([float(r[h2.index("temp_C")]) for r in rows2])
+    s_cap = np.array([float(r[h2.index("max_Ah_capacity_C3_Ah")]) for r in rows2])
+    s_eta = np.array([float(r[h2.index("coulombic_eff")]) for r in rows2])
+    return soc, np.array(temps), tables, s_temp, s_cap, s_eta
+
+
+def _interp_rows(temps: np.ndarray, table: np.ndarray, t_c: float) -> np.ndarray:
+    """Row of a (temperature × SOC) table at ``t_c``, linear between the temperature rows."""
+    return np.array([np.interp(t_c, temps, table[:, j]) for j in range(table.shape[1])])
+
+
+@dataclass(frozen=True, eq=False)
+class PackTables:
+    """Pack-level RINT tables at the fixed pack temperature.
+
+    Attributes
+    ----------
+    soc : numpy.ndarray
+        SOC breakpoints (0 … 1).
+    voc_V, r_discharge_ohm, r_charge_ohm : numpy.ndarray
+        Pack open-circuit voltage and resistances at the breakpoints.
+    capacity_Ah : float
+        Pack C/3 capacity at the pack temperature (Ah), used for SOC counting.
+    rated_capacity_Ah : float
+        Pack capacity at 25 °C (Ah): the rated capacity (50 Ah for the paper's pack), used
+        to scale the throughput to the aging model's reference cell.
+    coulombic_efficiency : float
+        Ah efficiency applied to charge.
+    v_min_V, v_max_V : float
+        Pack terminal-voltage limits (cell limits × n_series).
+    temperature_C : float
+        Pack temperature the tables were evaluated at.
+    """
+
+    soc: np.ndarray
+    voc_V: np.ndarray
+    r_discharge_ohm: np.ndarray
+    r_charge_ohm: np.ndarray
+    capacity_Ah: float
+    rated_capacity_Ah: float
+    coulombic_efficiency: float
+    v_min_V: float
+    v_max_V: float
+    temperature_C: float
+
+    def voc_at(self, soc: np.ndarray | float) -> np.ndarray:
+        """Open-circuit voltage (V) at ``soc`` (linear, clamped to the table ends)."""
+        return np.interp(soc, self.soc, self.voc_V)
+
+    def r_discharge_at(self, soc: np.ndarray | float) -> np.ndarray:
+        """Discharge resistance (Ω) at ``soc``."""
+        return np.interp(soc, self.soc, self.r_discharge_ohm)
+
+    def r_charge_at(self, soc: np.ndarray | float) -> np.ndarray:
+        """Charge resistance (Ω) at ``soc``."""
+        return np.interp(soc, self.soc, self.r_charge_ohm)
+
+
+def pack_tables(battery: BatteryParams) -> PackTables:
+    """Scale the ``ESS_LI7_temp`` cell tables to the pack at ``battery.temperature_C``.
+
+    Examples
+    --------
+    >>> from evride.params import BatteryParams
+    >>> t = pack_tables(BatteryParams())
+    >>> round(float(t.voc_at(0.6)), 1), round(t.rated_capacity_Ah, 3)
+    (412.2, 50.0)
+    """
+    soc, temps, tables, s_temp, s_cap, s_eta = _cell_tables()
+    t_c = battery.temperature_C
+    n = battery.n_series_cells
+    scale = battery.capacity_scale
+    return PackTables(
+        soc=soc,
+        voc_V=_interp_rows(temps, tables["Voc"], t_c) * n,
+        r_discharge_ohm=_interp_rows(temps, tables["R_dis"], t_c) * n / scale,
+        r_charge_ohm=_interp_rows(temps, tables["R_chg"], t_c) * n / scale,
+        capacity_Ah=float(np.interp(t_c, s_temp, s_cap)) * scale,
+        rated_capacity_Ah=CELL_CAPACITY_25C_AH * scale,
+        coulombic_efficiency=float(np.interp(t_c, s_temp, s_eta)),
+        v_min_V=battery.cell_voltage_min_V * n,
+        v_max_V=battery.cell_voltage_max_V * n,
+        temperature_C=t_c,
+    )
+
+
+@njit(cache=True)
+def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pragma: no cover
+                 cap_As, eta_c, p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi,
+                 soc_out, i_out, v_out, p_out, voc_out, r_out, flags_out):
+    n_cand, n_int = power_req.shape
+    for p in range(n_cand):
+        soc = soc0[p]
+        soc_out[p, 0] = soc
+        for k in range(n_int):
+            voc = np.interp(soc, soc_bp, voc_tab)
+            req = power_req[p, k]
+            flag = 0
+            if req >= 0.0:
+                r = np.interp(soc, soc_bp, rdis_tab)
+                pw = req
+                if pw > p_dis_max:
+                    pw = p_dis_max
+                    flag |= 1
+                # Deliverable power: P(I) = V_oc·I − R·I² rises up to I = V_oc/(2R); the
+                # voltage floor V_min cuts it earlier when V_min > V_oc/2.
+                if voc <= v_min:
+                    p_cap = 0.0
+                    cap_bit = 4
+                elif v_min >= 0.5 * voc:
+                    p_cap = v_min * (voc - v_min) / r
+                    cap_bit = 4
+                else:
+                    p_cap = voc * voc / (4.0 * r)
+                    cap_bit = 2
+                if pw > p_cap:
+                    pw = p_cap
+                    flag |= cap_bit
+                disc = voc * voc - 4.0 * r * pw
+                if disc < 0.0:
+                    disc = 0.0
+                cur = 2.0 * pw / (voc + np.sqrt(disc))
+                i_soc = (soc - soc_lo) * cap_As / dt[k]
+                if i_soc < 0.0:
+                    i_soc = 0.0
+                if cur > i_soc:
+                    cur = i_soc
+                    pw = voc * cur - r * cur * cur
+                    flag |= 32
+            else:
+                r = np.interp(soc, soc_bp, rchg_tab)
+                pw = req
+                if -pw > p_chg_max:
+                    pw = -p_chg_max
+                    flag |= 8
+                cur = 2.0 * pw / (voc + np.sqrt(voc * voc - 4.0 * r * pw))
+                # terminal voltage V = V_oc − I·R rises with the charge current
+                i_v = (v_max - voc) / r
+                if i_v < 0.0:
+                    i_v = 0.0
+                if -cur > i_v:
+                    cur = -i_v
+                    pw = voc * cur - r * cur * cur
+                    flag |= 16
+                i_soc = (soc_hi - soc) * cap_As / (eta_c * dt[k])
+                if i_soc < 0.0:
+                    i_soc = 0.0
+                if -cur > i_soc:
+                    cur = -i_soc
+                    pw = voc * cur - r * cur * cur
+                    flag |= 64
+            if cur >= 0.0:
+                soc = soc - cur * dt[k] / cap_As
+            else:
+                soc = soc - eta_c * cur * dt[k] / cap_As
+            i_out[p, k] = cur
+            v_out[p, k] = voc - cur * r
+            p_out[p, k] = pw
+            voc_out[p, k] = voc
+            r_out[p, k] = r
+            flags_out[p, k] = flag
+            soc_out[p, k + 1] = soc
+
+
+@dataclass(frozen=True, eq=False)
+class BatteryTrace:
+    """Result of :func:`simulate_battery`; every array has a leading candidate axis P.
+
+    Attributes
+    ----------
+    dt_s : numpy.ndarray, shape (N−1,)
+        Interval durations (s).
+    soc : numpy.ndarray, shape (P, N)
+        State of charge at the interval ends.
+    current_A, voltage_V : numpy.ndarray, shape (P, N−1)
+        Current (A, positive = discharge) and terminal voltage (V) of each interval.
+    power_W : numpy.ndarray, shape (P, N−1)
+        Terminal power actually delivered, V·I (W, positive = discharge).
+    power_request_W : numpy.ndarray, shape (P, N−1)
+        Requested terminal power.
+    voc_V, resistance_ohm : numpy.ndarray, shape (P, N−1)
+        Open-circuit voltage and the resistance (discharge or charge) used in each interval.
+    flags : numpy.ndarray of uint8, shape (P, N−1)
+        Limit events, bits of :data:`BATTERY_FLAGS`.
+    ah_throughput : numpy.ndarray, shape (P,)
+        ∫|I|dt (Ah), paper Eq. 3, pack level.
+    energy_out_kWh, energy_in_kWh : numpy.ndarray, shape (P,)
+        ∫max(P, 0)dt and ∫max(−P, 0)dt at the terminals (kWh).
+    soc_min : numpy.ndarray, shape (P,)
+        Minimum SOC over the trace.
+    tables : PackTables
+        Pack tables used.
+    """
+
+    dt_s: np.ndarray
+    soc: np.ndarray
+    current_A: np.ndarray
+    voltage_V: np.ndarray
+    power_W: np.ndarray
+    power_request_W: np.ndarray
+    voc_V: np.ndarray
+    resistance_ohm: np.ndarray
+    flags: np.ndarray
+    ah_throughput: np.ndarray
+    energy_out_kWh: np.ndarray
+    energy_in_kWh: np.ndarray
+    soc_min: np.ndarray
+    tables: PackTables
+
+    @property
+    def n_candidates(self) -> int:
+        """Number of candidates P."""
+        return int(self.soc.shape[0])
+
+    @property
+    def soc_init(self) -> np.ndarray:
+        """Initial SOC, shape (P,)."""
+        return self.soc[:, 0]
+
+    @property
+    def soc_end(self) -> np.ndarray:
+        """Final SOC, shape (P,)."""
+        return self.soc[:, -1]
+
+    @property
+    def net_energy_kWh(self) -> np.ndarray:
+        """Net terminal energy out − in (kWh), shape (P,)."""
+        return self.energy_out_kWh - self.energy_in_kWh
+
+    @property
+    def mean_abs_current_A(self) -> np.ndarray:
+        """Cycle-average |I| (A), shape (P,)."""
+        return self.ah_throughput * 3600.0 / float(np.sum(self.dt_s))
+
+    @property
+    def mean_c_rate(self) -> np.ndarray:
+        """Cycle-average |I| / rated capacity (1/h), shape (P,): the Wang 2011 C-rate."""
+        return self.mean_abs_current_A / self.tables.rated_capacity_Ah
+
+    def limit_counts(self) -> dict[str, np.ndarray]:
+        """Number of limited intervals per limit name (each (P,) int)."""
+        return {name: np.count_nonzero(self.flags & bit, axis=1)
+                for name, bit in BATTERY_FLAGS.items()}
+
+    def limited(self) -> np.ndarray:
+        """Number of intervals with any battery limit active, shape (P,)."""
+        return np.count_nonzero(self.flags, axis=1)
+
+    def series(self, p: int = 0) -> dict[str, np.ndarray]:
+        """1-D arrays of candidate ``p`` (the convenience for P = 1).
+
+        Returns
+        -------
+        dict
+            ``soc`` (N,), ``current_A``, ``voltage_V``, ``power_W``, ``power_request_W``,
+            ``voc_V``, ``resistance_ohm``, ``flags`` (N−1,).
+        """
+        if not -self.n_candidates <= p < self.n_candidates:
+            raise ParameterError(f"candidate p={p} is out of range 0..{self.n_candidates - 1}")
+        return {name: getattr(self, name)[p] for name in
+                ("soc", "current_A", "voltage_V", "power_W", "power_request_W", "voc_V",
+                 "resistance_ohm", "flags")}
+
+
+def _battery_params(params: Parameters | BatteryParams) -> BatteryParams:
+    return params.battery if isinstance(params, Parameters) else params
+
+
+def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters | BatteryParams,
+                     soc_init: float | np.ndarray | None = None) -> BatteryTrace:
+    """Advance the RINT pack through a terminal power request.
+
+    Parameters
+    ----------
+    power_W : numpy.ndarray, shape (N−1,) or (P, N−1)
+        Requested terminal power per interval (W, positive = discharge), for one or P
+        candidates sharing the same intervals.
+    dt_s : numpy.ndarray, shape (N−1,)
+        Interval durations (s), > 0.
+    params : Parameters or BatteryParams
+        Pack parameters (``params.battery`` is used when a full set is given).
+    soc_init : float or numpy.ndarray of shape (P,), optional
+        Initial SOC; default ``battery.soc_init``. Must lie in [soc_min, soc_max].
+
+    Returns
+    -------
+    BatteryTrace
+        With a leading candidate axis P (P = 1 for 1-D input; use
+        :meth:`BatteryTrace.series` for 1-D arrays).
+
+    Raises
+    ------
+    ParameterError
+        For mismatched shapes, non-finite power, non-positive dt or an SOC outside the window.
+
+    Notes
+    -----
+    V_oc and R are taken at the SOC at the start of each interval (explicit step, as ADVISOR
+    at its 1 s step). The terminal energy ∫V·I dt equals ∫P dt exactly since V·I =
+    V_oc·I − R·I² = P for the delivered power.
+    """
+    bp = _battery_params(params)
+    pw = np.asarray(power_W, dtype=float)
+    dt = np.ascontiguousarray(dt_s, dtype=float)
+    if pw.ndim == 1:
+        pw = pw[None, :]
+    if pw.ndim != 2 or dt.ndim != 1 or pw.shape[1] != dt.size:
+        raise ParameterError(
+            f"simulate_battery: power_W of shape {np.shape(power_W)} does not match dt_s of shape "
+            f"{np.shape(dt_s)}; expected (N-1,) or (P, N-1) with N-1 = len(dt_s)"
+        )
+    if pw.shape[0] < 1 or dt.size < 1:
+        raise ParameterError("simulate_battery: need at least one candidate and one interval")
+    if not np.all(np.isfinite(pw)):
+        raise ParameterError("simulate_battery: power_W contains non-finite values")
+    if not np.all(np.isfinite(dt) & (dt > 0)):
+        raise ParameterError("simulate_battery: dt_s must be finite and > 0")
+    n_cand, n_int = pw.shape
+    try:
+        s_in = np.asarray(bp.soc_init if soc_init is None else soc_init, dtype=float)
+    except (TypeError, ValueError):
+        s_in = np.array([np.nan])
+    if s_in.ndim > 1 or (s_in.ndim == 1 and s_in.size not in (1, n_cand)) \
+            or not np.all(np.isfinite(s_in)) or np.any(s_in < bp.soc_min) \
+            or np.any(s_in > bp.soc_max):
+        raise ParameterError(
+            f"simulate_battery: soc_init={soc_init!r} must be a number (or one per candidate) in "
+            f"[soc_min={bp.soc_min}, soc_max={bp.soc_max}]"
+        )
+    s0 = np.broadcast_to(s_in, (n_cand,)).copy()
+    tab = pack_tables(bp)
+    soc = np.empty((n_cand, n_int + 1))
+    cur = np.empty((n_cand, n_int))
+    volt = np.empty_like(cur)
+    pout = np.empty_like(cur)
+    voc = np.empty_like(cur)
+    res = np.empty_like(cur)
+    flags = np.zeros((n_cand, n_int), dtype=np.uint8)
+    _rint_kernel(np.ascontiguousarray(pw), dt, s0, tab.soc, tab.voc_V, tab.r_discharge_ohm,
+                 tab.r_charge_ohm, tab.capacity_Ah * 3600.0, tab.coulombic_efficiency,
+                 bp.max_discharge_power_W, bp.max_charge_power_W, tab.v_min_V, tab.v_max_V,
+                 bp.soc_min, bp.soc_max, soc, cur, volt, pout, voc, res, flags)
+    return BatteryTrace(
+        dt_s=dt,
+        soc=soc,
+        current_A=cur,
+        voltage_V=volt,
+        power_W=pout,
+        power_request_W=np.array(pw, copy=True),
+        voc_V=voc,
+        resistance_ohm=res,
+        flags=flags,
+        ah_throughput=np.abs(cur) @ dt / 3600.0,
+        energy_out_kWh=np.maximum(pout, 0.0) @ dt / 3.6e6,
+        energy_in_kWh=np.maximum(-pout, 0.0) @ dt / 3.6e6,
+        soc_min=soc.min(axis=1),
+        tables=tab,
+    )

@@ -1,0 +1,91 @@
+"""Parameter dataclasses: paper values, validation messages, named sets."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from evride.errors import ParameterError
+from evride.params import (
+    BatteryParams,
+    ControlParams,
+    Parameters,
+    RoadParams,
+    SimulationParams,
+    SuspensionParams,
+    VehicleParams,
+    get_parameter_set,
+)
+
+
+def test_paper_set_matches_tables_1_and_3():
+    p = get_parameter_set("paper")
+    # Table 1
+    assert p.vehicle.mass_kg == 1144.0
+    assert p.vehicle.drag_coefficient == 0.335
+    assert p.vehicle.frontal_area_m2 == 2.0
+    assert p.vehicle.rolling_resistance_coefficient == 0.009
+    assert p.vehicle.rotating_mass_factor == 1.08
+    assert p.motor.max_torque_Nm == 280.0
+    assert p.motor.max_speed_rpm == 10000.0
+    assert p.battery.max_discharge_power_W == 75e3
+    # Table 3
+    s = p.suspension
+    assert (s.sprung_mass_kg, s.roll_inertia_kg_m2, s.pitch_inertia_kg_m2) == (1376.0, 484.0, 2344.0)
+    assert (s.spring_front_N_per_m, s.spring_rear_N_per_m) == (10492.0, 9560.0)
+    assert s.tyre_stiffness_front_N_per_m == 182087.0
+    assert s.wheelbase_m == 2.63
+    assert s.cg_to_rear_axle_m == pytest.approx(1.38)
+    assert s.active_spring_factor == 0.75
+
+
+def test_pack_capacity_is_50_Ah():
+    b = BatteryParams()
+    assert 7.035 * b.capacity_scale == pytest.approx(50.0, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "match"),
+    [
+        (VehicleParams, {"mass_kg": -5.0}, r"VehicleParams\.mass_kg=-5\.0 must be > 0"),
+        (VehicleParams, {"driveline_efficiency": 1.2}, r"driveline_efficiency=1\.2 must be in"),
+        (SuspensionParams, {"cg_to_front_axle_m": 3.0}, r"must be below wheelbase_m"),
+        (BatteryParams, {"soc_init": 1.5}, r"soc_init=1\.5 must be in"),
+        (RoadParams, {"iso_class": "Z"}, r"iso_class='Z' is not allowed; choose one of A, B"),
+        (RoadParams, {"spacing_m": 0.2}, r"too coarse"),
+        (SimulationParams, {"dt_s": -0.001}, r"dt_s=-0\.001 must be in"),
+        (SimulationParams, {"output_dt_s": 0.003}, r"whole multiple"),
+        (ControlParams, {"fuzzy_mf_input1": (0.1, 0.0, 0.2, 0.3, 0.4)}, r"strictly increasing"),
+        (VehicleParams, {"mass_kg": float("nan")}, r"must be a finite number"),
+    ],
+)
+def test_non_physical_values_are_rejected_with_the_value_named(cls, kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        cls(**kwargs)
+
+
+def test_road_class_is_case_insensitive():
+    assert RoadParams(iso_class="c").iso_class == "C"
+
+
+def test_replace_checks_sections_and_keys():
+    p = Parameters()
+    q = p.replace(road={"iso_class": "B"}, vehicle={"mass_kg": 1200.0})
+    assert q.road.iso_class == "B" and q.vehicle.mass_kg == 1200.0
+    assert p.road.iso_class == "A"  # frozen original untouched
+    with pytest.raises(ParameterError, match="unknown parameter section 'roads'"):
+        p.replace(roads={"iso_class": "B"})
+    with pytest.raises(ParameterError, match=r"unknown key\(s\) \['clas'\]"):
+        p.replace(road={"clas": "B"})
+
+
+def test_unknown_set_suggests_close_match():
+    with pytest.raises(ParameterError, match="did you mean paper"):
+        get_parameter_set("papr")
+
+
+def test_parameters_are_frozen():
+    p = Parameters()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.vehicle.mass_kg = 1.0  # type: ignore[misc]
