@@ -11,7 +11,7 @@ from ..errors import DataError
 __all__ = ["read_reference_csv"]
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def read_reference_csv(name: str) -> tuple[tuple[str, ...], tuple[tuple[str, ...], ...]]:
     """Header and rows (as strings) of a bundled reference CSV; ``#`` lines are skipped.
 

@@ -68,7 +68,7 @@ BATTERY_FLAGS: dict[str, int] = {
 }
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _cell_tables() -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], np.ndarray,
                             np.ndarray, np.ndarray]:
     """Per-cell tables: soc (7,), temp (3,), {Voc, R_dis, R_chg}: (3, 7), temps, cap, eta_c."""

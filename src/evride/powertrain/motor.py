@@ -46,7 +46,7 @@ _PMSM_FILE = "pmsm_280Nm_10krpm_lossmodel_map.csv"
 _AC75_FILE = "advisor_MC_AC75_effmap.csv"
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _pmsm_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed_rpm (S,), torque_Nm (T,), loss_W (S, T)) of the PMSM loss-model map."""
     header, rows = read_reference_csv(_PMSM_FILE)
@@ -61,7 +61,7 @@ def _pmsm_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return speeds, torques, loss
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _ac75_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(speed_rpm (S,), torque_Nm (T,), efficiency (S, T)) of ADVISOR MC_AC75."""
     header, rows = read_reference_csv(_AC75_FILE)
@@ -178,12 +178,22 @@ class MotorModel:
 
     def torque_for_electric_power(self, speed_rad_per_s: np.ndarray, target_W: np.ndarray,
                                   torque_lo_Nm: np.ndarray, torque_hi_Nm: np.ndarray,
-                                  iterations: int = 60) -> np.ndarray:
+                                  keep: str = "below", iterations: int = 60) -> np.ndarray:
         """Torque in [lo, hi] at which P_e(ω, T) equals ``target_W`` (bisection).
 
-        P_e is increasing in T over the envelope for all three maps, so bisection converges;
-        60 halvings of a ≤ 560 N·m bracket reach below 1e-15 N·m. The caller chooses the
-        bracket so that P_e(lo) ≤ target ≤ P_e(hi).
+        The caller chooses the bracket so that P_e(lo) ≤ target < P_e(hi); P_e then crosses
+        the target once in the bracket (it is monotonic, or for the PMSM loss model convex, in
+        T), and 60 halvings of a ≤ 560 N·m bracket reach round-off.
+
+        Parameters
+        ----------
+        speed_rad_per_s, target_W, torque_lo_Nm, torque_hi_Nm : numpy.ndarray
+            Speed, target electrical power and the bracket, element-wise.
+        keep : {"below", "above"}
+            Return the bracket end with P_e ≤ target (``"below"``: a discharge limit must
+            not be exceeded) or P_e > target (``"above"``: a charge limit, target < 0).
+        iterations : int
+            Number of halvings.
         """
         w = np.asarray(speed_rad_per_s, dtype=float)
         lo = np.array(torque_lo_Nm, dtype=float, copy=True)
@@ -194,5 +204,5 @@ class MotorModel:
             above = self.electric_power_W(w, mid) > target
             hi = np.where(above, mid, hi)
             lo = np.where(above, lo, mid)
-        # the lower end never exceeds the target: staying inside the limit is what matters
-        return lo
+        # return the end on the allowed side of the limit, never across it
+        return hi if keep == "above" else lo

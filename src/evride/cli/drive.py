@@ -1,0 +1,128 @@
+"""``evride drive``: energy, SOC and capacity fade of the BEV over drive cycles (paper §2)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from typing import Any
+
+from .. import cycles as _cycles
+from ..errors import ParameterError
+from ._common import add_config_option, add_output_options, params_from_args, print_json, unit_float
+
+# (metric key, table label); the table shows these rows, JSON carries all metrics
+_ROWS: tuple[tuple[str, str], ...] = (
+    ("duration_s", "duration (s)"),
+    ("distance_km", "distance (km)"),
+    ("max_speed_kmh", "max speed (km/h)"),
+    ("mean_speed_kmh", "mean speed incl. stops (km/h)"),
+    ("idle_time_s", "idle time (s)"),
+    ("n_stops", "stops"),
+    ("battery_energy_out_kwh", "battery energy out (kWh)"),
+    ("battery_energy_in_kwh", "battery energy in, regenerated (kWh)"),
+    ("net_battery_energy_kwh", "net battery energy (kWh)"),
+    ("wh_per_km", "consumption (Wh/km)"),
+    ("soc_init", "SOC start"),
+    ("soc_end", "SOC end"),
+    ("ah_throughput", "Ah throughput (Ah)"),
+    ("q_loss_pct", "Q_loss, this cycle (%)"),
+    ("friction_brake_energy_kwh", "friction brake energy (kWh)"),
+    ("limit_events_torque", "limit: motor torque (intervals)"),
+    ("limit_events_power", "limit: discharge power (intervals)"),
+    ("limit_events_speed", "limit: motor speed (intervals)"),
+    ("limit_events_regen", "limit: regen -> friction (intervals)"),
+    ("limit_events_battery", "limit: battery (intervals)"),
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``drive`` sub-command."""
+    p = sub.add_parser(
+        "drive", help="battery energy, SOC and capacity fade over drive cycles",
+        description="Backward-facing BEV powertrain over drive cycles: battery energy out, in "
+                    "(regenerated) and net, Wh/km, SOC, Ah throughput, capacity fade and limit "
+                    "events (paper section 2).")
+    p.add_argument("--cycle", nargs="+", default=["udds"], metavar="CYCLE",
+                   help="one or more of " + ", ".join(_cycles.builtin_names())
+                        + " (aliases allowed), a CSV file, or 'all' (default udds)")
+    p.add_argument("--soc0", type=unit_float, default=None, metavar="SOC",
+                   help="initial state of charge in [soc_min, soc_max] (default from the "
+                        "parameters, 0.9)")
+    add_config_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def _cycle_list(names: list[str]) -> list[_cycles.DriveCycle]:
+    expanded: list[str] = []
+    for name in names:
+        expanded.extend(_cycles.builtin_names() if name.strip().lower() == "all" else [name])
+    loaded: list[_cycles.DriveCycle] = []
+    seen: set[str] = set()
+    for name in expanded:
+        cyc = _cycles.load(name)
+        if cyc.name in seen:  # "udds ftp72" or "all udds": each cycle once
+            continue
+        seen.add(cyc.name)
+        loaded.append(cyc)
+    return loaded
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``evride drive``."""
+    from ..powertrain import simulate_drive
+
+    params = params_from_args(args)
+    if args.soc0 is not None:
+        bat = params.battery
+        if not bat.soc_min <= args.soc0 <= bat.soc_max:
+            raise ParameterError(f"--soc0 {args.soc0} must be in [soc_min={bat.soc_min}, "
+                                 f"soc_max={bat.soc_max}]")
+        params = dataclasses.replace(params, battery=dataclasses.replace(bat, soc_init=args.soc0))
+    # load every cycle before simulating or writing anything: a bad name fails first
+    cycle_list = _cycle_list(args.cycle)
+    results = {c.name: simulate_drive(c, params) for c in cycle_list}
+    metrics = {name: r.metrics for name, r in results.items()}
+
+    if args.out is not None:
+        from ..io import atomic_write_json, staged_dir
+
+        with staged_dir(args.out) as stage:
+            for name, res in results.items():
+                res.to_dataframe().to_csv(stage / f"{name}_timeseries.csv", index=False)
+                atomic_write_json(stage / f"{name}_summary.json", _json_ready(
+                    {"cycle": name, "source": res.cycle.source, "metrics": metrics[name],
+                     "parameters": params.to_dict()}))
+
+    if args.json:
+        print_json(_json_ready(next(iter(metrics.values())) if len(metrics) == 1 else metrics))
+        return 0
+    _print_table(metrics)
+    if args.out is not None:
+        print(f"wrote {2 * len(results)} files to {args.out}")
+    return 0
+
+
+def _json_ready(obj: Any) -> Any:
+    """NaN (e.g. Wh/km of a cycle that does not move) is not JSON: write null."""
+    if isinstance(obj, dict):
+        return {k: _json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, float) and obj != obj:
+        return None
+    return obj
+
+
+def _print_table(metrics: dict[str, dict[str, Any]]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from ._common import _fmt
+
+    table = Table(title="evride drive: battery energy and capacity fade per cycle",
+                  show_header=True, header_style="bold")
+    table.add_column("quantity")
+    for name in metrics:
+        table.add_column(name, justify="right")
+    for key, label in _ROWS:
+        table.add_row(label, *(_fmt(m[key]) for m in metrics.values()))
+    Console(soft_wrap=True).print(table)

@@ -1,0 +1,190 @@
+"""Cycle capacity fade (paper Eqs. 2–4), Q_loss in percent of rated capacity.
+
+``model = "cordoba2015"`` (default; Cordoba-Arenas, Onori, Guezennec & Rizzoni 2015,
+J. Power Sources 278, 473–483; MODEL_FACTS §3.1), the form of the paper's Eq. 4:
+
+    Q_loss = (α_c + β_c·r^b + γ_c·(SOC_min − SOC_0)^c) · exp(−E_a/(R_g·T)) · Ah^z
+
+``model = "wang2011"`` (Wang et al. 2011, J. Power Sources 196, 3942–3948, via SimSES;
+MODEL_FACTS §3.2), LFP cells, no SOC term:
+
+    Q_loss = B(C) · exp(−(31700 − 370.3·C)/(R_g·T)) · Ah^0.55,  B = 31630 − (2C/3 − 1/3)·9949,
+
+with C the cycle-average |I|/Q clamped to [0.5, 2] (the range the linear fit of B covers).
+
+BEV conventions (MODEL_FACTS §3.4): r = ``AgingParams.ratio_r`` (1: a BEV is always charge
+depleting), SOC_min from the trace clamped to ≥ ``soc_min_clamp``, T in K, and the pack
+throughput ∫|I|dt (Eq. 3, charge and discharge) scaled to the cell the model was fitted on so
+that the number of equivalent full cycles is kept: Ah_model = Ah_pack · Q_ref / Q_pack.
+
+Because z < 1 the fade is not additive over cycles: the loss after n identical cycles is
+Q_loss(n·Ah_cycle), not n·Q_loss(Ah_cycle) (:func:`project_fade`). A single-cycle value
+(:func:`capacity_fade` on one cycle's throughput) is a relative stress index, suitable as a GA
+objective term, not a lifetime prediction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..params import Parameters
+from .battery import BatteryTrace, pack_tables
+
+__all__ = [
+    "GAS_CONSTANT_J_PER_MOL_K",
+    "WANG2011",
+    "FadeInputs",
+    "capacity_fade",
+    "project_fade",
+]
+
+#: universal gas constant R_g (J/(mol·K)), as in both source implementations
+GAS_CONSTANT_J_PER_MOL_K = 8.314
+
+#: Wang 2011 constants (SimSES CLFP_Goebel_CycAging; battery_aging_parameters.csv)
+WANG2011: dict[str, float] = {
+    "b_half_c": 31630.0,          # B at C/2
+    "b_slope": 9949.0,            # B = b_half_c − (2C/3 − 1/3)·b_slope
+    "activation_energy_J_per_mol": 31700.0,
+    "activation_energy_per_c_rate": 370.3,
+    "throughput_exponent": 0.55,
+    "reference_cell_capacity_Ah": 2.3,   # A123 ANR26650
+    "c_rate_min": 0.5,
+    "c_rate_max": 2.0,
+}
+
+
+@dataclass(frozen=True)
+class FadeInputs:
+    """Per-cycle aging stress of one or more candidates (arrays broadcast together).
+
+    Attributes
+    ----------
+    ah_throughput_pack : float or numpy.ndarray
+        Pack ∫|I|dt over one cycle (Ah).
+    soc_min : float or numpy.ndarray
+        Minimum SOC over the cycle.
+    temperature_K : float or numpy.ndarray or None
+        Cell temperature (K); None = the pack temperature of the parameters.
+    c_rate : float or numpy.ndarray or None
+        Cycle-average |I|/Q (1/h), used by ``wang2011``.
+    """
+
+    ah_throughput_pack: float | np.ndarray
+    soc_min: float | np.ndarray
+    temperature_K: float | np.ndarray | None = None
+    c_rate: float | np.ndarray | None = None
+
+    @classmethod
+    def from_trace(cls, trace: BatteryTrace, temperature_K: float | None = None) -> FadeInputs:
+        """Stress of each candidate of a :class:`BatteryTrace` (arrays of shape (P,))."""
+        return cls(trace.ah_throughput, trace.soc_min, temperature_K, trace.mean_c_rate)
+
+
+def capacity_fade(ah_throughput_pack: float | np.ndarray, soc_min: float | np.ndarray,
+                  params: Parameters, temperature_K: float | np.ndarray | None = None,
+                  c_rate: float | np.ndarray | None = None) -> np.ndarray:
+    """Capacity loss Q_loss (% of rated capacity) after a given pack Ah throughput.
+
+    Vectorised: all array arguments broadcast together.
+
+    Parameters
+    ----------
+    ah_throughput_pack : float or numpy.ndarray
+        Cumulative pack throughput ∫|I|dt (Ah, ≥ 0) since the battery was new.
+    soc_min : float or numpy.ndarray
+        Minimum SOC over the usage (clamped to ≥ ``params.aging.soc_min_clamp``;
+        ignored by ``wang2011``).
+    params : Parameters
+        ``params.aging`` selects and parameterises the model; ``params.battery`` gives the
+        rated pack capacity (to scale the throughput to the reference cell) and the default
+        temperature.
+    temperature_K : float or numpy.ndarray, optional
+        Cell temperature (K); default ``params.battery.temperature_C + 273.15``.
+    c_rate : float or numpy.ndarray, optional
+        Cycle-average |I|/Q_pack (1/h); required by ``wang2011``, clamped to [0.5, 2].
+
+    Returns
+    -------
+    numpy.ndarray
+        Q_loss in percent (0-d array for scalar input).
+
+    Raises
+    ------
+    ParameterError
+        Negative or non-finite throughput, non-positive temperature, or ``wang2011`` without
+        ``c_rate``.
+
+    Examples
+    --------
+    >>> from evride.params import get_parameter_set
+    >>> p = get_parameter_set("paper")
+    >>> # 30000 Ah on the 15 Ah reference cell = 100000 Ah on the 50 Ah pack
+    >>> round(float(capacity_fade(30000 * 50 / 15, 0.25, p)), 2)
+    9.32
+    """
+    ag = params.aging
+    ah = np.asarray(ah_throughput_pack, dtype=float)
+    if not np.all(np.isfinite(ah)) or np.any(ah < 0):
+        raise ParameterError(f"capacity_fade: ah_throughput_pack={ah_throughput_pack!r} must be "
+                             "finite and >= 0 Ah")
+    t_k = np.asarray(params.battery.temperature_C + 273.15 if temperature_K is None
+                     else temperature_K, dtype=float)
+    if not np.all(np.isfinite(t_k)) or np.any(t_k <= 0):
+        raise ParameterError(f"capacity_fade: temperature_K={temperature_K!r} must be > 0 K")
+    q_pack = pack_tables(params.battery).rated_capacity_Ah
+    r_g = GAS_CONSTANT_J_PER_MOL_K
+    if ag.model == "cordoba2015":
+        soc = np.asarray(soc_min, dtype=float)
+        if not np.all(np.isfinite(soc)):
+            raise ParameterError(f"capacity_fade: soc_min={soc_min!r} must be finite")
+        soc = np.maximum(soc, ag.soc_min_clamp)
+        severity = (ag.alpha_c + ag.beta_c * ag.ratio_r ** ag.b_exponent
+                    + ag.gamma_c * (soc - ag.soc_0) ** ag.c_exponent)
+        ah_model = ah * (ag.reference_cell_capacity_Ah / q_pack)
+        return (severity * np.exp(-ag.activation_energy_J_per_mol / (r_g * t_k))
+                * ah_model ** ag.throughput_exponent)
+    # wang2011 (AgingParams validated the name)
+    if c_rate is None:
+        raise ParameterError("capacity_fade: model 'wang2011' needs c_rate (cycle-average |I|/Q "
+                             "in 1/h; BatteryTrace.mean_c_rate)")
+    w = WANG2011
+    c = np.clip(np.asarray(c_rate, dtype=float), w["c_rate_min"], w["c_rate_max"])
+    b = w["b_half_c"] - (2.0 * c / 3.0 - 1.0 / 3.0) * w["b_slope"]
+    e_a = w["activation_energy_J_per_mol"] - w["activation_energy_per_c_rate"] * c
+    ah_model = ah * (w["reference_cell_capacity_Ah"] / q_pack)
+    return b * np.exp(-e_a / (r_g * t_k)) * ah_model ** w["throughput_exponent"]
+
+
+def project_fade(per_cycle: FadeInputs | BatteryTrace, n_cycles: float | np.ndarray,
+                 params: Parameters) -> np.ndarray:
+    """Capacity loss (%) after repeating one cycle ``n_cycles`` times.
+
+    Evaluated on the *cumulative* throughput n·Ah_cycle with the cycle's SOC_min, temperature
+    and C-rate. Since z < 1, this is less than n times the single-cycle value: the per-cycle
+    losses do not add up.
+
+    Parameters
+    ----------
+    per_cycle : FadeInputs or BatteryTrace
+        Stress of one cycle (a :class:`BatteryTrace` is converted with
+        :meth:`FadeInputs.from_trace`).
+    n_cycles : float or numpy.ndarray
+        Number of repetitions (≥ 0; broadcast against the candidate arrays).
+    params : Parameters
+        As :func:`capacity_fade`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Q_loss in percent.
+    """
+    fi = FadeInputs.from_trace(per_cycle) if isinstance(per_cycle, BatteryTrace) else per_cycle
+    n = np.asarray(n_cycles, dtype=float)
+    if not np.all(np.isfinite(n)) or np.any(n < 0):
+        raise ParameterError(f"project_fade: n_cycles={n_cycles!r} must be finite and >= 0")
+    return capacity_fade(n * np.asarray(fi.ah_throughput_pack, dtype=float), fi.soc_min, params,
+                         fi.temperature_K, fi.c_rate)

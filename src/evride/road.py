@@ -1,0 +1,628 @@
+"""Road profiles (ISO 8608 and measured CSV) and the wheel inputs they give over a drive cycle.
+
+DESIGN §4 (road and stops rows), paper §2.3, MODEL_FACTS §2.
+
+* :func:`iso8608_profile` generates the two wheel tracks from the ISO 8608 displacement PSD
+  Gd(n) = Gd(n0)·(n/n0)^(−w), n0 = 0.1 cycles/m, by the random-phase harmonic method evaluated
+  with the inverse FFT (MODEL_FACTS §2.3, methods 1 and 2 are the same sum).
+* :func:`load_profile_csv` reads a measured profile.
+* :func:`wheel_inputs` turns a profile and a drive cycle into the four road inputs z_r,i(t) on
+  the simulation time grid: front wheels at the travelled distance x(t), rear wheels at x − L.
+
+Examples
+--------
+>>> import numpy as np
+>>> from evride.params.road import RoadParams
+>>> from evride.road import iso8608_profile
+>>> p = iso8608_profile(200.0, RoadParams(iso_class="B"), np.random.default_rng(1))
+>>> p.spacing_m
+0.05
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import scipy.fft
+
+from .cycles import DriveCycle
+from .errors import DataError, ParameterError
+from .params.road import STOP_HANDLING, RoadParams
+
+__all__ = [
+    "N0_CYCLES_PER_M",
+    "TRACKS",
+    "RoadProfile",
+    "WheelInputs",
+    "gd_n0_m3",
+    "iso8608_profile",
+    "iso8608_psd",
+    "iso8608_variance_m2",
+    "load_profile_csv",
+    "make_profile_for_cycle",
+    "wheel_inputs",
+]
+
+#: ISO 8608 reference spatial frequency n0, cycles/m.
+N0_CYCLES_PER_M = 0.1
+#: Track names accepted by :meth:`RoadProfile.elevation`.
+TRACKS = ("left", "right")
+
+_CLASS_TABLE = "iso8608_road_classes.csv"
+# Relative tolerance on the sample spacing of a profile counted as uniform.
+_UNIFORM_RTOL = 1e-6
+# A CSV whose spacing varies by less than this (relative) is printing rounding of a uniform grid.
+_CSV_ROUNDING_RTOL = 1e-3
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """Elevation of the left and right wheel tracks on a uniform distance grid. SI units.
+
+    Parameters
+    ----------
+    distance_m : numpy.ndarray
+        Sample positions (M,), m, strictly increasing with uniform spacing.
+    left_m, right_m : numpy.ndarray
+        Track elevations (M,), m, finite.
+    source : str
+        Where the profile came from (ISO class and settings, or the CSV path).
+
+    Notes
+    -----
+    The profile is treated as periodic with period ``length_m = M·spacing_m``: the sample after
+    the last one is the first one again. A generated ISO 8608 profile is exactly periodic with
+    that period (it is a sum of harmonics of 1/length), so wrapping it is seamless; a measured
+    profile that is wrapped has a jump from its last to its first elevation (paper §2.3 wraps
+    the profile when it is shorter than the cycle). Distances below ``distance_m[0]`` (the rear
+    wheel before it has travelled a wheelbase) read the end of the profile the same way.
+    """
+
+    distance_m: np.ndarray
+    left_m: np.ndarray
+    right_m: np.ndarray
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        arrays = {}
+        for name in ("distance_m", "left_m", "right_m"):
+            a = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            if a.ndim != 1:
+                raise ParameterError(f"RoadProfile.{name} must be 1-D; got shape {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ParameterError(f"RoadProfile.{name} must contain only finite values")
+            a.setflags(write=False)
+            arrays[name] = a
+        d = arrays["distance_m"]
+        if d.size < 2 or arrays["left_m"].shape != d.shape or arrays["right_m"].shape != d.shape:
+            raise ParameterError(
+                "RoadProfile needs distance_m, left_m and right_m of equal length >= 2; got "
+                f"{d.size}, {arrays['left_m'].size}, {arrays['right_m'].size}"
+            )
+        step = np.diff(d)
+        mean_step = (d[-1] - d[0]) / (d.size - 1)
+        if not np.all(step > 0) or np.max(np.abs(step - mean_step)) > _UNIFORM_RTOL * mean_step:
+            raise ParameterError(
+                "RoadProfile.distance_m must be strictly increasing with uniform spacing "
+                f"(relative tolerance {_UNIFORM_RTOL:g}); spacing ranges "
+                f"{np.min(step):g}…{np.max(step):g} m"
+            )
+        for name, a in arrays.items():
+            object.__setattr__(self, name, a)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples M."""
+        return int(self.distance_m.size)
+
+    @property
+    def spacing_m(self) -> float:
+        """Sample spacing Δx, m."""
+        return float((self.distance_m[-1] - self.distance_m[0]) / (self.distance_m.size - 1))
+
+    @property
+    def length_m(self) -> float:
+        """Wrap period M·Δx, m (one spacing more than the last minus the first distance)."""
+        return self.n_samples * self.spacing_m
+
+    def track(self, track: str) -> np.ndarray:
+        """Return the elevation samples of ``"left"`` or ``"right"`` track (M,), m."""
+        if track == "left":
+            return self.left_m
+        if track == "right":
+            return self.right_m
+        raise ParameterError(f"track={track!r} is not allowed; choose one of {', '.join(TRACKS)}")
+
+    def elevation(self, x_m: npt.ArrayLike, track: str) -> np.ndarray:
+        """Elevation at distances ``x_m`` by linear interpolation on the wrapped profile.
+
+        Parameters
+        ----------
+        x_m : array_like
+            Distances, m (any real value: outside one period the profile repeats).
+        track : str
+            ``"left"`` or ``"right"``.
+
+        Returns
+        -------
+        numpy.ndarray
+            Elevation, m, with the shape of ``x_m``. On a sample position the stored sample is
+            returned exactly.
+        """
+        z = self.track(track)
+        x = np.asarray(x_m, dtype=np.float64)
+        if not np.all(np.isfinite(x)):
+            raise ParameterError("x_m must contain only finite distances")
+        m = self.n_samples
+        u = np.mod((x - self.distance_m[0]) / self.spacing_m, m)
+        # Snap positions within 1e-9 spacing of a sample onto it, so that a wheel on a sample
+        # position reads the stored sample exactly despite rounding in x and in the spacing.
+        nearest = np.rint(u)
+        u = np.where(np.abs(u - nearest) < 1e-9, nearest, u)
+        i = np.floor(u).astype(np.int64)
+        frac = u - i
+        # np.mod (or the snap) can give exactly m: that is sample 0 of the next period.
+        i = np.where(i >= m, i - m, i)
+        j = np.where(i + 1 >= m, i + 1 - m, i + 1)
+        # z[i] + f·(z[j] − z[i]) returns z[i] bit-exactly when f = 0.
+        return z[i] + frac * (z[j] - z[i])
+
+
+@dataclass(frozen=True)
+class WheelInputs:
+    """Road inputs of the four wheels on the simulation time grid. SI units.
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray
+        (n,) times 0, dt, …, ≤ cycle duration, s.
+    speed_m_per_s : numpy.ndarray
+        (n,) vehicle speed, cycle interpolated linearly, m/s.
+    distance_m : numpy.ndarray
+        (n,) travelled distance of the front axle x(t), m.
+    z_m : numpy.ndarray
+        (n, 4) road elevation under FL, FR, RL, RR, m (C-contiguous float64).
+    """
+
+    time_s: np.ndarray
+    speed_m_per_s: np.ndarray
+    distance_m: np.ndarray
+    z_m: np.ndarray
+
+    @property
+    def n_samples(self) -> int:
+        """Number of time samples n (= steps + 1)."""
+        return int(self.time_s.size)
+
+    @property
+    def dt_s(self) -> float:
+        """Time step, s."""
+        return float(self.time_s[1] - self.time_s[0]) if self.time_s.size > 1 else math.nan
+
+
+# ---------------------------------------------------------------------------------------------
+# ISO 8608 PSD
+
+
+@lru_cache(maxsize=1)
+def _class_table() -> dict[str, dict[str, float]]:
+    path = resources.files("evride") / "data" / "reference" / _CLASS_TABLE
+    text = path.read_text(encoding="utf-8")
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
+    out: dict[str, dict[str, float]] = {}
+    for row in csv.DictReader(io.StringIO("\n".join(lines))):
+        out[row["class"]] = {
+            level: (float(row[f"Gd_n0_{level}_1e-6m3"]) * 1e-6
+                    if row[f"Gd_n0_{level}_1e-6m3"].strip() else math.nan)
+            for level in ("lower", "geomean", "upper")
+        }
+    return out
+
+
+def gd_n0_m3(iso_class: str, psd_level: str = "geomean") -> float:
+    """Gd(n0) of an ISO 8608 class, m³ (n0 = 0.1 cycles/m).
+
+    Parameters
+    ----------
+    iso_class : str
+        Class ``"A"`` … ``"H"``.
+    psd_level : str
+        ``"geomean"`` (class value), ``"lower"`` or ``"upper"`` class limit.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ParameterError
+        Unknown class or level, or a limit the class does not have (A has no lower limit,
+        H no upper limit).
+    """
+    table = _class_table()
+    cls = str(iso_class).upper()
+    if cls not in table:
+        raise ParameterError(
+            f"iso_class={iso_class!r} is not an ISO 8608 class; choose one of {', '.join(table)}"
+        )
+    if psd_level not in table[cls]:
+        raise ParameterError(
+            f"psd_level={psd_level!r} is not allowed; choose one of {', '.join(table[cls])}"
+        )
+    value = table[cls][psd_level]
+    if math.isnan(value):
+        raise ParameterError(
+            f"ISO 8608 class {cls} has no {psd_level} limit of Gd(n0); use psd_level "
+            f"'geomean' or the {'upper' if psd_level == 'lower' else 'lower'} limit"
+        )
+    return value
+
+
+def iso8608_psd(n_cycles_per_m: npt.ArrayLike, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
+    """One-sided displacement PSD Gd(n) = Gd(n0)·(n/n0)^(−w), m³.
+
+    Parameters
+    ----------
+    n_cycles_per_m : array_like
+        Spatial frequency, cycles/m (> 0).
+    gd_n0 : float
+        Gd(n0), m³.
+    waviness : float
+        w (ISO 8608: 2).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    n = np.asarray(n_cycles_per_m, dtype=float)
+    return gd_n0 * (n / N0_CYCLES_PER_M) ** (-waviness)
+
+
+def _psd_integral(a: np.ndarray, b: np.ndarray, gd_n0: float, w: float) -> np.ndarray:
+    # Closed-form ∫_a^b Gd(n) dn of the power law, elementwise (0 where b <= a).
+    a = np.asarray(a, dtype=float)
+    b = np.maximum(np.asarray(b, dtype=float), a)
+    if abs(w - 1.0) < 1e-12:
+        return gd_n0 * N0_CYCLES_PER_M * np.log(b / a)
+    return gd_n0 * N0_CYCLES_PER_M**w * (b ** (1.0 - w) - a ** (1.0 - w)) / (1.0 - w)
+
+
+def iso8608_variance_m2(road: RoadParams) -> float:
+    """Profile variance σ_z² = ∫Gd(n) dn over [n_min, n_max] of ``road``, m².
+
+    Parameters
+    ----------
+    road : RoadParams
+
+    Returns
+    -------
+    float
+    """
+    g0 = gd_n0_m3(road.iso_class, road.psd_level)
+    return float(_psd_integral(np.array(road.n_min_cycles_per_m),
+                               np.array(road.n_max_cycles_per_m), g0, road.waviness))
+
+
+def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator) -> RoadProfile:
+    """Generate left and right ISO 8608 wheel tracks (independent realisations).
+
+    Parameters
+    ----------
+    length_m : float
+        Minimum profile length, m (> 0). The generated profile is at least this long (the
+        sample count is rounded up to a fast FFT length).
+    road : RoadParams
+        Class, PSD level, waviness, band [n_min, n_max] and spacing.
+    rng : numpy.random.Generator
+        Source of the random phases; the same generator state gives the same profile.
+
+    Returns
+    -------
+    RoadProfile
+        Distance 0, Δx, …, (M−1)·Δx with Δx = ``road.spacing_m``.
+
+    Raises
+    ------
+    ParameterError
+        Bad length or generator, or a PSD level the class does not have.
+
+    Notes
+    -----
+    Random-phase harmonic method (Shinozuka; MODEL_FACTS §2.3) on the FFT grid
+    n_k = k/(M·Δx), k = 1 … M/2 − 1::
+
+        z(x_j) = Σ_k √(2·P_k) · cos(2π n_k x_j + φ_k),   φ_k ~ U[0, 2π) independent,
+
+    evaluated for all x_j at once with ``numpy.fft.irfft`` (spectrum X_k = (M/2)·√(2P_k)·e^{iφ_k}).
+    P_k = ∫Gd(n) dn over the bin [n_k − Δn/2, n_k + Δn/2] ∩ [n_min, n_max], in closed form,
+    with the lowest bin extended down to n_min and the highest up to n_max if the grid does
+    not reach them. Each harmonic has mean square P_k, so the profile's mean square over its
+    length is Σ P_k = ∫_{n_min}^{n_max} Gd(n) dn exactly for every realisation (not only in
+    expectation), and its one-sided PSD is Gd(n) at the bin centres. A band part below
+    1/length (profile shorter than 1/n_min) is lumped into the lowest harmonic. The sum of many
+    independent random-phase harmonics is close to Gaussian. The Nyquist bin (n = 1/(2Δx)) is
+    not used: a single cosine there has a phase-dependent variance.
+    """
+    length = float(length_m)
+    if not math.isfinite(length) or length <= 0.0:
+        raise ParameterError(f"length_m={length_m!r} must be a finite length > 0 m")
+    if not isinstance(rng, np.random.Generator):
+        raise ParameterError(
+            f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)); got "
+            f"{type(rng).__name__}"
+        )
+    g0 = gd_n0_m3(road.iso_class, road.psd_level)
+    dx = road.spacing_m
+    # At least 8 samples, an even fast FFT length so that k = 1 … M/2 − 1 are full harmonics.
+    m = max(8, math.ceil(length / dx - 1e-9))
+    m = int(scipy.fft.next_fast_len(m + (m % 2), real=True))
+    while m % 2:
+        m = int(scipy.fft.next_fast_len(m + 1, real=True))
+    dn = 1.0 / (m * dx)
+    k = np.arange(1, m // 2)
+    lo = (k - 0.5) * dn
+    hi = (k + 0.5) * dn
+    lo[0] = 0.0
+    hi[-1] = math.inf
+    a = np.clip(lo, road.n_min_cycles_per_m, road.n_max_cycles_per_m)
+    b = np.clip(hi, road.n_min_cycles_per_m, road.n_max_cycles_per_m)
+    power = _psd_integral(a, b, g0, road.waviness)
+    amplitude = np.sqrt(2.0 * power)
+    phases = rng.uniform(0.0, 2.0 * math.pi, size=(2, k.size))
+    tracks = []
+    for phi in phases:
+        spectrum = np.zeros(m // 2 + 1, dtype=np.complex128)
+        spectrum[1 : m // 2] = 0.5 * m * amplitude * np.exp(1j * phi)
+        tracks.append(np.fft.irfft(spectrum, n=m))
+    source = (
+        f"ISO 8608 class {road.iso_class} ({road.psd_level} Gd(n0) = {g0:.6g} m^3, "
+        f"w = {road.waviness:g}, n = {road.n_min_cycles_per_m:g}–{road.n_max_cycles_per_m:g} "
+        f"cycles/m, dx = {dx:g} m, random-phase IFFT)"
+    )
+    return RoadProfile(np.arange(m) * dx, tracks[0], tracks[1], source=source)
+
+
+# ---------------------------------------------------------------------------------------------
+# CSV profiles
+
+_COLUMN_NAMES = {
+    "distance": ("distance_m", "distance", "x_m", "x"),
+    "left": ("left_m", "left", "z_left_m"),
+    "right": ("right_m", "right", "z_right_m"),
+}
+
+
+def load_profile_csv(path: str | PathLike[str]) -> RoadProfile:
+    """Read a road profile CSV with columns distance, left, right (all in m).
+
+    Parameters
+    ----------
+    path : str or path-like
+        File with a header line naming the columns (``distance_m,left_m,right_m``; also
+        ``distance``/``x_m``, ``left``, ``right``, case-insensitive, any order, extra columns
+        ignored). Lines starting with ``#`` and blank lines are ignored.
+
+    Returns
+    -------
+    RoadProfile
+
+    Raises
+    ------
+    DataError
+        Missing file, missing column, a non-numeric or non-finite value, distance not strictly
+        increasing, or fewer than 2 rows; the message names the file, the line and the value.
+
+    Notes
+    -----
+    Distances must be strictly increasing. A spacing that varies by less than 0.1 % (printing
+    rounding of a uniform grid) is taken as uniform: the samples are kept and placed on the
+    exact grid from the first to the last distance. A profile with a more uneven spacing is
+    resampled with linear interpolation (``numpy.interp``) onto a uniform grid with its median
+    spacing, from the first to (at most) the last distance.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise DataError(f"road profile {p}: cannot read file ({exc.strerror or exc})") from exc
+    except UnicodeDecodeError as exc:
+        raise DataError(f"road profile {p}: not a UTF-8 text file") from exc
+    rows = [(i + 1, ln) for i, ln in enumerate(text.splitlines())
+            if ln.strip() and not ln.lstrip().startswith("#")]
+    if not rows:
+        raise DataError(f"road profile {p}: empty file (needs a header distance_m,left_m,right_m)")
+    header_line, header = rows[0]
+    names = [h.strip().lower() for h in next(csv.reader([header]))]
+    index: dict[str, int] = {}
+    for key, aliases in _COLUMN_NAMES.items():
+        found = [names.index(a) for a in aliases if a in names]
+        if not found:
+            raise DataError(
+                f"road profile {p}, line {header_line}: no {key} column (expected one of "
+                f"{', '.join(aliases)}); header has {', '.join(names)}"
+            )
+        index[key] = found[0]
+    values = np.empty((len(rows) - 1, 3))
+    for r, (line_no, line) in enumerate(rows[1:]):
+        fields = next(csv.reader([line]))
+        for c, key in enumerate(("distance", "left", "right")):
+            col = index[key]
+            if col >= len(fields):
+                raise DataError(
+                    f"road profile {p}, line {line_no}: {len(fields)} fields, no {key} value"
+                )
+            raw = fields[col].strip()
+            try:
+                v = float(raw)
+            except ValueError:
+                raise DataError(
+                    f"road profile {p}, line {line_no}: {key} value {raw!r} is not a number"
+                ) from None
+            if not math.isfinite(v):
+                raise DataError(
+                    f"road profile {p}, line {line_no}: {key} value {raw!r} must be finite"
+                )
+            values[r, c] = v
+    if values.shape[0] < 2:
+        raise DataError(f"road profile {p}: needs at least 2 data rows, found {values.shape[0]}")
+    d = values[:, 0]
+    step = np.diff(d)
+    bad = np.flatnonzero(step <= 0)
+    if bad.size:
+        r = int(bad[0]) + 1
+        raise DataError(
+            f"road profile {p}, line {rows[1 + r][0]}: distance {float(d[r])!r} m must be "
+            f"greater than the previous {float(d[r - 1])!r} m (strictly increasing)"
+        )
+    mean_step = (d[-1] - d[0]) / (d.size - 1)
+    left, right = values[:, 1], values[:, 2]
+    if np.max(np.abs(step - mean_step)) <= _CSV_ROUNDING_RTOL * mean_step:
+        grid = d[0] + mean_step * np.arange(d.size)
+        note = ""
+    else:
+        h = float(np.median(step))
+        n = math.floor((d[-1] - d[0]) / h + 1e-9) + 1
+        grid = d[0] + h * np.arange(n)
+        left = np.interp(grid, d, left)
+        right = np.interp(grid, d, right)
+        note = f", resampled to uniform {h:g} m"
+        if n < 2:  # cannot happen with >= 2 increasing rows, kept for clarity of the contract
+            raise DataError(f"road profile {p}: resampling left fewer than 2 samples")
+    return RoadProfile(grid, left, right, source=f"csv:{p}{note}")
+
+
+# ---------------------------------------------------------------------------------------------
+# Wheel inputs
+
+
+def wheel_inputs(
+    cycle: DriveCycle,
+    profile: RoadProfile,
+    dt_s: float,
+    wheelbase_m: float,
+    stop_handling: str = "zero",
+    stop_speed_threshold_m_per_s: float = 0.1,
+) -> WheelInputs:
+    """Road elevation under the four wheels over a drive cycle, at the simulation step.
+
+    Parameters
+    ----------
+    cycle : DriveCycle
+        Speed trace (any sample times; interpolated linearly).
+    profile : RoadProfile
+        Road tracks; left under FL/RL, right under FR/RR. Wrapped when shorter than the cycle.
+    dt_s : float
+        Simulation step, s (> 0, not longer than the cycle).
+    wheelbase_m : float
+        L, m (> 0): the rear wheels are at x − L.
+    stop_handling : str
+        ``"zero"`` (paper §2.3): all four inputs are 0 while v < threshold. ``"hold"``
+        (physical): the wheels keep the elevation they stand on.
+    stop_speed_threshold_m_per_s : float
+        Stop threshold, m/s (≥ 0; paper 0.1 m/s).
+
+    Returns
+    -------
+    WheelInputs
+        n = floor(duration/dt) + 1 samples at t = 0, dt, …
+
+    Raises
+    ------
+    ParameterError
+        Non-positive step or wheelbase, unknown stop handling, negative threshold.
+
+    Notes
+    -----
+    x(t) = ∫v dt by the trapezoidal rule at the simulation step; because the speed is
+    piecewise linear between cycle samples, this is exact whenever dt divides the cycle's
+    sample interval. At t = 0 the rear wheels stand at x = −L, before the profile start: they
+    read the wrapped profile (its end, for an ISO profile a seamless continuation).
+
+    With ``"zero"`` each input jumps between 0 and the local elevation (up to a few cm on a
+    class C road) whenever the speed crosses the threshold: a step input to the suspension at
+    every stop and start. That is what the paper does; it is kept as is, not smoothed. With
+    ``"hold"`` the input at t = 0 is the elevation at the start position, so the suspension
+    should start from its static equilibrium on ``z_m[0]``.
+    """
+    dt = _positive(dt_s, "dt_s", "s")
+    wheelbase = _positive(wheelbase_m, "wheelbase_m", "m")
+    if stop_handling not in STOP_HANDLING:
+        raise ParameterError(
+            f"stop_handling={stop_handling!r} is not allowed; choose one of "
+            f"{', '.join(STOP_HANDLING)}"
+        )
+    threshold = float(stop_speed_threshold_m_per_s)
+    if not math.isfinite(threshold) or threshold < 0.0:
+        raise ParameterError(
+            f"stop_speed_threshold_m_per_s={stop_speed_threshold_m_per_s!r} must be >= 0 m/s"
+        )
+    duration = cycle.duration_s
+    if dt > duration:
+        raise ParameterError(f"dt_s={dt} s is longer than the cycle ({duration:g} s)")
+    n = math.floor(duration / dt + 1e-9) + 1
+    t = dt * np.arange(n, dtype=np.float64)
+    v = np.interp(cycle.time_s[0] + t, cycle.time_s, cycle.speed_m_per_s)
+    x = np.empty(n)
+    x[0] = 0.0
+    np.cumsum(0.5 * dt * (v[1:] + v[:-1]), out=x[1:])
+    z = np.empty((n, 4), dtype=np.float64)
+    z[:, 0] = profile.elevation(x, "left")
+    z[:, 1] = profile.elevation(x, "right")
+    z[:, 2] = profile.elevation(x - wheelbase, "left")
+    z[:, 3] = profile.elevation(x - wheelbase, "right")
+    if stop_handling == "zero":
+        z[v < threshold, :] = 0.0
+    # Left writeable on purpose: numba kernels with explicit array signatures reject read-only
+    # arrays, and these are handed straight to the suspension kernel.
+    return WheelInputs(time_s=t, speed_m_per_s=v, distance_m=x, z_m=z)
+
+
+def make_profile_for_cycle(
+    cycle: DriveCycle,
+    road: RoadParams,
+    seed: int | np.random.Generator | None,
+    wheelbase_m: float,
+) -> RoadProfile:
+    """The road profile for a cycle: the CSV of ``road.profile_csv`` or a generated ISO one.
+
+    Parameters
+    ----------
+    cycle : DriveCycle
+        Cycle whose whole distance the generated profile covers.
+    road : RoadParams
+        Road settings; a non-empty ``profile_csv`` is loaded instead of generating.
+    seed : int, numpy.random.Generator or None
+        Seed for ``numpy.random.default_rng`` or a generator used as is.
+    wheelbase_m : float
+        L, m: the generated profile covers the cycle distance + L + 10 m, so neither axle
+        wraps (the rear axle starts at −L, read from the seamless periodic end).
+
+    Returns
+    -------
+    RoadProfile
+    """
+    if road.profile_csv:
+        return load_profile_csv(road.profile_csv)
+    wheelbase = _positive(wheelbase_m, "wheelbase_m", "m")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    length = float(cycle.distance_m[-1]) + wheelbase + 10.0
+    return iso8608_profile(length, road, rng)
+
+
+def _positive(value: float, name: str, unit: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name}={value!r} must be a finite number > 0 {unit}") from exc
+    if not math.isfinite(v) or v <= 0.0:
+        raise ParameterError(f"{name}={value!r} must be a finite number > 0 {unit}")
+    return v

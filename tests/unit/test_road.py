@@ -1,0 +1,279 @@
+"""Unit tests of evride.road: profiles, CSV loading, wheel inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from evride import cycles, road
+from evride.cycles import DriveCycle
+from evride.errors import DataError, ParameterError
+from evride.params.road import RoadParams
+
+# ----------------------------------------------------------------------------- RoadProfile
+
+
+def _ramp_profile(m: int = 100, dx: float = 0.05) -> road.RoadProfile:
+    d = dx * np.arange(m)
+    return road.RoadProfile(d, 0.01 * np.sin(d), -0.02 * np.cos(0.5 * d), source="test")
+
+
+def test_profile_geometry_and_exact_samples():
+    p = _ramp_profile()
+    assert p.spacing_m == pytest.approx(0.05, rel=1e-12)
+    assert p.length_m == pytest.approx(5.0, rel=1e-12)
+    np.testing.assert_array_equal(p.elevation(p.distance_m, "left"), p.left_m)
+    np.testing.assert_array_equal(p.elevation(p.distance_m, "right"), p.right_m)
+    # Linear interpolation half-way between samples 3 and 4.
+    mid = p.elevation(0.175, "left")
+    assert mid == pytest.approx(0.5 * (p.left_m[3] + p.left_m[4]), rel=1e-12)
+
+
+def test_profile_wraps_with_period_length():
+    p = _ramp_profile()
+    x = np.array([0.0, 0.3, 1.234, 4.97])
+    for shift in (p.length_m, 3 * p.length_m, -p.length_m):
+        np.testing.assert_allclose(p.elevation(x + shift, "left"), p.elevation(x, "left"),
+                                   atol=1e-14)
+    # Between the last sample and the period end the profile goes back to the first sample.
+    x_end = p.distance_m[-1] + 0.5 * p.spacing_m
+    assert p.elevation(x_end, "right") == pytest.approx(0.5 * (p.right_m[-1] + p.right_m[0]))
+
+
+@pytest.mark.parametrize(
+    ("d", "match"),
+    [
+        (np.array([0.0, 0.1, 0.3]), "uniform"),
+        (np.array([0.0, 0.1, 0.1]), "strictly increasing"),
+        (np.array([0.0]), "length >= 2"),
+        (np.array([0.0, math.nan, 0.2]), "finite"),
+    ],
+)
+def test_profile_rejects_bad_distance(d, match):
+    with pytest.raises(ParameterError, match=match):
+        road.RoadProfile(d, np.zeros(d.size), np.zeros(d.size))
+
+
+def test_profile_rejects_unknown_track():
+    with pytest.raises(ParameterError, match=r"track='middle'.*left, right"):
+        _ramp_profile().elevation(0.0, "middle")
+
+
+# ----------------------------------------------------------------------------- ISO 8608
+
+
+def test_same_rng_state_same_profile_and_tracks_differ():
+    params = RoadParams(iso_class="B")
+    a = road.iso8608_profile(300.0, params, np.random.default_rng(42))
+    b = road.iso8608_profile(300.0, params, np.random.default_rng(42))
+    c = road.iso8608_profile(300.0, params, np.random.default_rng(43))
+    np.testing.assert_array_equal(a.left_m, b.left_m)
+    np.testing.assert_array_equal(a.right_m, b.right_m)
+    assert not np.allclose(a.left_m, c.left_m)
+    assert not np.allclose(a.left_m, a.right_m)
+
+
+def test_generated_profile_grid_and_seamless_wrap():
+    params = RoadParams(iso_class="C", spacing_m=0.05)
+    p = road.iso8608_profile(1234.0, params, np.random.default_rng(0))
+    assert p.length_m >= 1234.0
+    assert p.spacing_m == pytest.approx(0.05, rel=1e-12)
+    assert p.distance_m[0] == 0.0
+    # A sum of harmonics of 1/length: the wrap step is like any other step.
+    for z in (p.left_m, p.right_m):
+        assert abs(z[0] - z[-1]) <= np.max(np.abs(np.diff(z)))
+
+
+def test_psd_level_scales_variance():
+    rng = np.random.default_rng
+    geo = road.iso8608_profile(500.0, RoadParams(iso_class="D"), rng(1))
+    up = road.iso8608_profile(500.0, RoadParams(iso_class="D", psd_level="upper"), rng(1))
+    # Upper limit = 2 × geometric mean of Gd(n0): same phases, amplitudes × √2.
+    np.testing.assert_allclose(up.left_m, math.sqrt(2.0) * geo.left_m, rtol=1e-10, atol=1e-15)
+
+
+def test_waviness_one_variance_closed_form():
+    params = RoadParams(iso_class="A", waviness=1.0)
+    expected = 16e-6 * 0.1 * math.log(10.0 / 0.01)  # ∫ Gd(n0)(n0/n) dn
+    assert road.iso8608_variance_m2(params) == pytest.approx(expected, rel=1e-12)
+    p = road.iso8608_profile(2000.0, params, np.random.default_rng(5))
+    assert np.mean(p.left_m**2) == pytest.approx(expected, rel=1e-6)
+
+
+@pytest.mark.parametrize(("cls", "level"), [("A", "lower"), ("H", "upper")])
+def test_missing_class_limit_raises(cls, level):
+    with pytest.raises(ParameterError, match=f"class {cls} has no {level} limit"):
+        road.iso8608_profile(100.0, RoadParams(iso_class=cls, psd_level=level),
+                             np.random.default_rng(0))
+
+
+def test_profile_argument_errors():
+    with pytest.raises(ParameterError, match="length_m"):
+        road.iso8608_profile(0.0, RoadParams(), np.random.default_rng(0))
+    with pytest.raises(ParameterError, match="Generator"):
+        road.iso8608_profile(100.0, RoadParams(), 7)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="iso_class='Z'"):
+        road.gd_n0_m3("Z")
+
+
+# ----------------------------------------------------------------------------- CSV
+
+
+def _write(tmp_path, text, name="p.csv"):
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_load_csv_roundtrip_with_comments(tmp_path):
+    path = _write(tmp_path, "# measured\ndistance_m,left_m,right_m\n0.0,0.001,0.002\n"
+                            "# mid comment\n0.1,0.003,-0.001\n0.2,0.0,0.0\n\n0.3,0.004,0.001\n")
+    p = road.load_profile_csv(path)
+    np.testing.assert_allclose(p.distance_m, [0.0, 0.1, 0.2, 0.3], atol=1e-15)
+    np.testing.assert_array_equal(p.left_m, [0.001, 0.003, 0.0, 0.004])
+    np.testing.assert_array_equal(p.right_m, [0.002, -0.001, 0.0, 0.001])
+    assert str(path) in p.source
+
+
+def test_load_csv_other_header_names_and_order(tmp_path):
+    path = _write(tmp_path, "Right,Distance,Left,extra\n1,0,2,x\n3,0.5,4,y\n")
+    p = road.load_profile_csv(path)
+    np.testing.assert_array_equal(p.left_m, [2.0, 4.0])
+    np.testing.assert_array_equal(p.right_m, [1.0, 3.0])
+
+
+def test_load_csv_nonuniform_is_resampled(tmp_path):
+    # Spacing 0.1, 0.1, 0.2, 0.1: resampled to the median 0.1 m by linear interpolation.
+    path = _write(tmp_path, "distance_m,left_m,right_m\n0,0,0\n0.1,1,2\n0.2,2,4\n0.4,4,8\n"
+                            "0.5,5,10\n")
+    p = road.load_profile_csv(path)
+    np.testing.assert_allclose(p.distance_m, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], atol=1e-12)
+    np.testing.assert_allclose(p.left_m, [0, 1, 2, 3, 4, 5], atol=1e-12)
+    assert "resampled" in p.source
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("distance_m,left_m,right_m\n0,0,0\n0.2,0,0\n0.1,0,0\n",
+         r"line 4: distance 0.1 m must be greater than the previous 0.2"),
+        ("distance_m,left_m,right_m\n0,0,0\n0.1,nan,0\n", r"line 3: left value 'nan'.*finite"),
+        ("distance_m,left_m\n0,0\n0.1,0\n", r"line 1: no right column"),
+        ("# only a comment\n", r"empty file"),
+        ("", r"empty file"),
+        ("distance_m,left_m,right_m\n0,0,0\n", r"at least 2 data rows, found 1"),
+        ("distance_m,left_m,right_m\n0,0,0\n0.1,abc,0\n", r"line 3: left value 'abc' is not"),
+        ("distance_m,left_m,right_m\n0,0,0\n0.1,0\n", r"line 3: 2 fields, no right value"),
+    ],
+)
+def test_load_csv_errors(tmp_path, text, match):
+    path = _write(tmp_path, text)
+    with pytest.raises(DataError, match=match) as info:
+        road.load_profile_csv(path)
+    assert "p.csv" in str(info.value)
+
+
+def test_load_csv_missing_file(tmp_path):
+    with pytest.raises(DataError, match="cannot read file"):
+        road.load_profile_csv(tmp_path / "nope.csv")
+
+
+# ----------------------------------------------------------------------------- wheel inputs
+
+
+def _constant_cycle(v: float, duration: float) -> DriveCycle:
+    t = np.arange(0.0, duration + 0.5)
+    return DriveCycle(t, np.full(t.size, v), name="const")
+
+
+@pytest.fixture(scope="module")
+def iso_profile() -> road.RoadProfile:
+    return road.iso8608_profile(400.0, RoadParams(iso_class="C"), np.random.default_rng(3))
+
+
+def test_rear_is_front_delayed_by_wheelbase(iso_profile):
+    # 10 m/s, L = 2.6 m, dt = 2 ms: the rear wheel reaches a point exactly 130 steps later.
+    cyc = _constant_cycle(10.0, 20.0)
+    w = road.wheel_inputs(cyc, iso_profile, 0.002, 2.6, stop_handling="hold")
+    assert w.z_m.shape == (10001, 4) and w.z_m.dtype == np.float64 and w.z_m.flags.c_contiguous
+    np.testing.assert_allclose(w.z_m[130:, 2], w.z_m[:-130, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w.z_m[130:, 3], w.z_m[:-130, 1], rtol=0, atol=1e-12)
+    # Left track under FL/RL, right under FR/RR; at 0.05 m spacing and 10 m/s every 2.5 steps
+    # lands on a sample.
+    np.testing.assert_array_equal(w.z_m[::5, 0][:10], iso_profile.left_m[:20:2])
+    np.testing.assert_array_equal(w.z_m[::5, 1][:10], iso_profile.right_m[:20:2])
+
+
+def test_rear_before_start_reads_wrapped_profile(iso_profile):
+    w = road.wheel_inputs(_constant_cycle(5.0, 4.0), iso_profile, 0.001, 2.63, "hold")
+    expected = iso_profile.elevation(iso_profile.length_m - 2.63, "left")
+    assert w.z_m[0, 2] == pytest.approx(float(expected), rel=1e-12)
+
+
+def test_grid_speed_and_distance_on_udds():
+    cyc = cycles.load("udds").head(200.0)
+    p = road.iso8608_profile(2000.0, RoadParams(), np.random.default_rng(0))
+    w = road.wheel_inputs(cyc, p, 0.002, 2.63)
+    assert w.n_samples == 100_001 and w.dt_s == pytest.approx(0.002)
+    assert w.time_s[-1] == pytest.approx(200.0, abs=1e-9)
+    # Speed is linear between 1 Hz samples: on the cycle samples it is the cycle speed, and
+    # the trapezoidal distance at 2 ms equals the cycle's own trapezoidal distance.
+    np.testing.assert_allclose(w.speed_m_per_s[::500], cyc.speed_m_per_s, atol=1e-12)
+    np.testing.assert_allclose(w.distance_m[::500], cyc.distance_m, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(
+        w.z_m[:, 2][w.speed_m_per_s >= 0.1],
+        p.elevation(w.distance_m - 2.63, "left")[w.speed_m_per_s >= 0.1],
+    )
+
+
+def _stop_go_cycle() -> DriveCycle:
+    # 0–5 s: 8 m/s, 6–10 s: stopped, 11–15 s: 8 m/s.
+    v = np.array([8.0] * 6 + [0.0] * 5 + [8.0] * 5)
+    return DriveCycle(np.arange(v.size, dtype=float), v)
+
+
+def test_stop_handling_zero_and_hold(iso_profile):
+    cyc = _stop_go_cycle()
+    zero = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "zero", 0.1)
+    hold = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "hold", 0.1)
+    stopped = zero.speed_m_per_s < 0.1
+    assert stopped.sum() > 300  # about 4 s at 10 ms
+    np.testing.assert_array_equal(zero.z_m[stopped], 0.0)
+    np.testing.assert_array_equal(zero.z_m[~stopped], hold.z_m[~stopped])
+    # Hold: the car stands still, so every wheel keeps one elevation.
+    held = hold.z_m[(hold.time_s > 6.5) & (hold.time_s < 9.5)]
+    np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))
+    assert np.all(held[0] != 0.0)
+    # Zero handling creates a step when the car stops (documented, not smoothed).
+    k = np.flatnonzero(stopped)[0]
+    assert np.all(zero.z_m[k - 1] == hold.z_m[k - 1]) and np.all(zero.z_m[k] == 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"dt_s": 0.0}, "dt_s"),
+        ({"dt_s": 100.0}, "longer than the cycle"),
+        ({"wheelbase_m": -1.0}, "wheelbase_m"),
+        ({"stop_handling": "smooth"}, "stop_handling='smooth'.*zero, hold"),
+        ({"stop_speed_threshold_m_per_s": -0.1}, "stop_speed_threshold_m_per_s"),
+    ],
+)
+def test_wheel_inputs_argument_errors(iso_profile, kwargs, match):
+    args = {"dt_s": 0.01, "wheelbase_m": 2.63} | kwargs
+    with pytest.raises(ParameterError, match=match):
+        road.wheel_inputs(_stop_go_cycle(), iso_profile, **args)
+
+
+def test_make_profile_for_cycle_generated_and_csv(tmp_path):
+    cyc = cycles.load("udds").head(120.0)
+    params = RoadParams(iso_class="B")
+    a = road.make_profile_for_cycle(cyc, params, 9, 2.63)
+    b = road.make_profile_for_cycle(cyc, params, np.random.default_rng(9), 2.63)
+    assert a.length_m >= cyc.distance_m[-1] + 2.63
+    np.testing.assert_array_equal(a.left_m, b.left_m)
+    path = _write(tmp_path, "distance_m,left_m,right_m\n0,0.01,0.02\n1,0.03,0.04\n")
+    c = road.make_profile_for_cycle(cyc, RoadParams(profile_csv=str(path)), 9, 2.63)
+    np.testing.assert_array_equal(c.left_m, [0.01, 0.03])
