@@ -15,5 +15,13 @@ from . import cycles, errors, params  # noqa: E402
 from .config import load_config  # noqa: E402
 from .params import Parameters, get_parameter_set  # noqa: E402
 
-__all__ = ["Parameters", "__version__", "cycles", "errors", "get_parameter_set", "load_config",
-           "params"]
+__all__ = ["Parameters", "Result", "Simulation", "__version__", "cycles", "errors",
+           "get_parameter_set", "load_config", "params"]
+
+
+def __getattr__(name: str):  # PEP 562: keep `import evride` light (no numba compile on import)
+    if name in ("Simulation", "Result"):
+        from . import simulation
+
+        return getattr(simulation, name)
+    raise AttributeError(f"module 'evride' has no attribute {name!r}")

@@ -3,5 +3,39 @@
 from __future__ import annotations
 
 from .base import CONTROLLER_NAMES, FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from .fuzzy import (
+    GENE_NAMES,
+    RULES,
+    FuzzyController,
+    control_surfaces,
+    decode_genes,
+    default_fuzzy_batch,
+    default_genes,
+    encode_breakpoints,
+    fuzzy_batch,
+    gene_bounds,
+    mamdani,
+    surface_lookup,
+)
+from .stability import loop_gain
 
-__all__ = ["CONTROLLER_NAMES", "FUZZY", "PASSIVE", "SKYHOOK", "ControllerBatch"]
+__all__ = [
+    "CONTROLLER_NAMES",
+    "FUZZY",
+    "GENE_NAMES",
+    "PASSIVE",
+    "RULES",
+    "SKYHOOK",
+    "ControllerBatch",
+    "FuzzyController",
+    "control_surfaces",
+    "decode_genes",
+    "default_fuzzy_batch",
+    "default_genes",
+    "encode_breakpoints",
+    "fuzzy_batch",
+    "gene_bounds",
+    "loop_gain",
+    "mamdani",
+    "surface_lookup",
+]

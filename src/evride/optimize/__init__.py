@@ -1,0 +1,39 @@
+"""GA tuning of the fuzzy suspension controllers (paper §4, Eq. 16).
+
+* :class:`StudyEvaluator` — one cycle and road, prepared once, evaluates a whole population of
+  gene vectors per call (batched suspension kernel → battery → fade → metrics).
+* :class:`ControllerTuningProblem` — the vectorised pymoo problem (J of Eq. 16).
+* :func:`optimize_controller` — pymoo GA driven with ask/tell, per-generation checkpoints,
+  exact resume, stall criterion, progress on stderr → :class:`OptimizationResult`.
+* :class:`Executor` — the minimal protocol of who evaluates a population
+  (:class:`InProcessExecutor` by default).
+"""
+
+from __future__ import annotations
+
+from .checkpoint import CHECKPOINT_NAME, Checkpoint
+from .evaluator import METRIC_KEYS, GeneEvaluator, StudyEvaluator, coupled_battery
+from .executors import Executor, InProcessExecutor, concat_metrics
+from .problem import ControllerTuningProblem
+from .progress import GenerationRecord, NullProgress, ProgressReporter, RichProgress
+from .runner import HISTORY_COLUMNS, OptimizationResult, optimize_controller
+
+__all__ = [
+    "CHECKPOINT_NAME",
+    "HISTORY_COLUMNS",
+    "METRIC_KEYS",
+    "Checkpoint",
+    "ControllerTuningProblem",
+    "Executor",
+    "GeneEvaluator",
+    "GenerationRecord",
+    "InProcessExecutor",
+    "NullProgress",
+    "OptimizationResult",
+    "ProgressReporter",
+    "RichProgress",
+    "StudyEvaluator",
+    "concat_metrics",
+    "coupled_battery",
+    "optimize_controller",
+]

@@ -19,22 +19,36 @@ class ControlParams:
     skyhook_damping_Ns_per_m : float
         c_sh of Eq. 9 per corner. The paper gives no value.
     fuzzy_velocity_scale_m_per_s : float
-        Input d (corner body velocity) is divided by this and clipped to [−1, 1].
+        Input d (corner body velocity) is divided by this and clipped to [−1, 1]. Default
+        0.25 m/s: corner body velocities of 0.02–0.1 m/s on ISO class A–B roads map to
+        d ≈ 0.1–0.4, the rising part of Table 4's Dd = ZE column (u peaks near d = 0.5 and
+        falls back to 0 beyond d = 0.75 where row PB gives ZE). Near the origin the default
+        controller then acts like a skyhook of about F_max·0.7/v_s ≈ 2800 N·s/m.
     fuzzy_acceleration_scale_m_per_s2 : float
-        Input Dd (corner body acceleration) is divided by this and clipped to [−1, 1].
+        Input Dd (corner body acceleration) is divided by this and clipped to [−1, 1]. Default
+        120 m/s², set by stability, not by the signal range (DESIGN §4 "stability"): the
+        exact-centroid surface of Table 4 has max|∂S/∂Dd| ≈ 7.9 for the default partition
+        (up to ≈ 22 over the gene box), so the acceleration loop gain
+        g = F_max·max|∂S/∂Dd|·λ_max(A)/a_s (:func:`evride.control.stability.loop_gain`,
+        λ_max(A) = 1/215 kg, the roll mode) is 0.30 for the default controller and < 0.9 for
+        every gene vector sampled. The price: on class A–B roads (0.3–1.5 m/s²) Dd uses only
+        ~1 % of its range; a scale of a few m/s² would give g ≈ 7 and a chattering loop.
     fuzzy_max_force_N : float
-        F = −u·F_max.
+        F = −u·F_max. Default 1000 N.
     fuzzy_surface_points : int
-        Grid points per axis of the compiled control surface.
+        Grid points per axis of the compiled control surface. Default 561: grid step 1/280,
+        so the default breakpoints lie on grid lines (input breakpoints of gene candidates
+        are rounded to it) and bilinear interpolation matches direct inference within
+        0.004 (0.4 % of F_max) for the default partition.
     fuzzy_mf_input1, fuzzy_mf_input2, fuzzy_mf_output : tuple of float
         Non-optimised breakpoints p1 < … < p5 on [−1, 1] (DESIGN §4).
     """
 
     skyhook_damping_Ns_per_m: float = 1500.0
-    fuzzy_velocity_scale_m_per_s: float = 0.3
-    fuzzy_acceleration_scale_m_per_s2: float = 5.0
+    fuzzy_velocity_scale_m_per_s: float = 0.25
+    fuzzy_acceleration_scale_m_per_s2: float = 120.0
     fuzzy_max_force_N: float = 1000.0
-    fuzzy_surface_points: int = 101
+    fuzzy_surface_points: int = 561
     fuzzy_mf_input1: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_input2: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_output: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
@@ -42,7 +56,8 @@ class ControlParams:
     def __post_init__(self) -> None:
         check_positive(self, "skyhook_damping_Ns_per_m", "fuzzy_velocity_scale_m_per_s",
                        "fuzzy_acceleration_scale_m_per_s2", "fuzzy_max_force_N")
-        if not isinstance(self.fuzzy_surface_points, int) or not 11 <= self.fuzzy_surface_points <= 2001:
+        n = self.fuzzy_surface_points
+        if isinstance(n, bool) or not isinstance(n, int) or not 11 <= n <= 2001:
             raise ParameterError(
                 f"ControlParams.fuzzy_surface_points={self.fuzzy_surface_points!r} must be an "
                 "integer in [11, 2001]"
@@ -55,5 +70,6 @@ class ControlParams:
             )
             if not ok:
                 raise ParameterError(
-                    f"ControlParams.{name}={list(p)} must be 5 strictly increasing values in (-1, 1)"
+                    f"ControlParams.{name}={list(p)} must be 5 strictly increasing values "
+                    "in (-1, 1)"
                 )

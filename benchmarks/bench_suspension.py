@@ -1,0 +1,293 @@
+"""Benchmark of the batched ride kernel against the straightforward SciPy reference.
+
+Run from the repository root::
+
+    python benchmarks/bench_suspension.py            # default
+    python benchmarks/bench_suspension.py --quick    # fewer repeats and points (about 1 min)
+    python benchmarks/bench_suspension.py --full     # adds P = 512 and longer reference windows
+
+What is measured (DESIGN.md §5), all on WLTC class 3 (1800 s) at dt = 2 ms, road ISO class A
+from seed 1, the fuzzy controller with random valid genes (uniform in ``gene_bounds``):
+
+* evaluations per second of ``run_ride_batch`` for P = 64 (median of the repeats), and the
+  time of building the 64 control surfaces (``fuzzy_batch``) that precedes it;
+* the time of one single evaluation (P = 1);
+* compile time of the kernels in a fresh process, cold (empty ``NUMBA_CACHE_DIR``) and warm
+  (the cache written by the cold run);
+* the throughput curve P = 1, 4, 16, 64, 128, 256 (and 512 with ``--full``);
+* the ``solve_ivp`` reference (:mod:`evride.suspension.reference`) with the same controller
+  kind over short windows of the same cycle, extrapolated to the cycle; the speed ratio is
+  reference time per evaluation / kernel time per evaluation.
+
+The reference is timed over windows that start at the middle of WLTC's four phases (low,
+medium, high, extra high); its cost per simulated second while moving is multiplied by the
+cycle's moving time (standing time is counted as free, which favours the reference). Results go
+to ``benchmarks/results/bench_suspension.json`` and a table on stdout. Timings on a shared
+machine are noisy: medians of repeats are reported, and ratios measured in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent
+RESULTS = ROOT / "results" / "bench_suspension.json"
+CYCLE = "wltc3"
+DT_S = 0.002
+SEED = 1
+#: Window starts (s): middle of the low, medium, high and extra-high phases of WLTC class 3.
+WINDOW_STARTS_S = (300.0, 800.0, 1250.0, 1650.0)
+TARGET_EVALS_PER_S = 150.0
+TARGET_SPEEDUP = 20_000.0
+
+_COMPILE_SNIPPET = (
+    "import time; t0 = time.perf_counter(); "
+    "import evride.suspension as s; t1 = time.perf_counter(); s.compile_kernels(); "
+    "t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
+)
+
+
+def cpu_model() -> str:
+    """``lscpu`` model name (or the platform's processor string)."""
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name:"):
+                return line.split(":", 1)[1].strip()
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    return platform.processor() or "unknown"
+
+
+def compile_times() -> dict[str, float]:
+    """Import and compile time of the kernels in fresh processes, cold and warm cache."""
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory(prefix="evride-numba-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold", "warm"):
+            t0 = time.perf_counter()
+            res = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env,
+                                 capture_output=True, text=True, check=True)
+            total = time.perf_counter() - t0
+            imp, comp = (float(v) for v in res.stdout.split())
+            out[f"{label}_import_s"] = imp
+            out[f"{label}_compile_s"] = comp
+            out[f"{label}_process_s"] = total
+    return out
+
+
+def random_genes(rng: np.random.Generator, size: int) -> np.ndarray:
+    """``size`` gene vectors uniform in the box of ``gene_bounds`` (all valid by design)."""
+    from evride.control.fuzzy import gene_bounds
+
+    lo, hi = gene_bounds()
+    return rng.uniform(lo, hi, size=(size, lo.size))
+
+
+def time_batch(setup, batch, repeats: int) -> list[float]:
+    """Wall times of ``repeats`` calls of ``run_ride_batch`` (after one warm-up call)."""
+    from evride.suspension import run_ride_batch
+
+    run_ride_batch(setup, batch.select(slice(0, 1)))  # JIT/cache warm-up outside the timing
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run_ride_batch(setup, batch)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def reference_cost(cycle, params, batch_of_one, profile, window_s: float,
+                   starts: tuple[float, ...]) -> dict[str, float]:
+    """Reference wall time per simulated second over windows, and its cycle extrapolation."""
+    from evride.suspension.reference import simulate_reference
+
+    wall, simulated, rhs = 0.0, 0.0, 0
+    per_window = []
+    for start in starts:
+        res = simulate_reference(cycle, params, batch_of_one, profile, start + window_s,
+                                 t_start=start, output_dt_s=DT_S)
+        wall += res.wall_time_s
+        simulated += window_s
+        rhs += res.n_rhs_evaluations
+        per_window.append({"start_s": start, "wall_s": res.wall_time_s,
+                           "rhs_evaluations": res.n_rhs_evaluations})
+    moving_s = float(np.sum(np.diff(cycle.time_s)[
+        (cycle.speed_m_per_s[1:] > params.road.stop_speed_threshold_m_per_s)
+        | (cycle.speed_m_per_s[:-1] > params.road.stop_speed_threshold_m_per_s)]))
+    per_s = wall / simulated
+    return {
+        "window_s": window_s,
+        "windows": per_window,
+        "wall_per_simulated_s": per_s,
+        "rhs_per_simulated_s": rhs / simulated,
+        "moving_time_s": moving_s,
+        "extrapolated_cycle_s": per_s * moving_s,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark; print a table and write the JSON results."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer repeats, P up to 64, 1 window")
+    ap.add_argument("--full", action="store_true", help="add P = 512 and 5 s reference windows")
+    ap.add_argument("--out", type=Path, default=RESULTS, help="JSON output path")
+    args = ap.parse_args(argv)
+
+    from evride import cycles
+    from evride.control.fuzzy import fuzzy_batch
+    from evride.params import get_parameter_set
+    from evride.road import make_profile_for_cycle
+    from evride.suspension import prepare_ride
+
+    repeats = 3 if args.quick else 5
+    sizes = [1, 4, 16, 64] if args.quick else [1, 4, 16, 64, 128, 256]
+    if args.full:
+        sizes.append(512)
+    window_s = 5.0 if args.full else 2.0
+    starts = WINDOW_STARTS_S[1:2] if args.quick else WINDOW_STARTS_S
+
+    results: dict = {
+        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        # Other work on the machine slows both sides; the load average says how busy it was.
+        "load_average_start": list(os.getloadavg()),
+        "machine": {"cpu": cpu_model(), "logical_cpus": os.cpu_count(),
+                    "python": platform.python_version(), "platform": platform.platform()},
+        "settings": {"cycle": CYCLE, "dt_s": DT_S, "seed": SEED, "repeats": repeats,
+                     "surface_points": None,
+                     "mode": "quick" if args.quick else ("full" if args.full else "default")},
+    }
+    import numba
+    import scipy
+
+    results["machine"].update(numpy=np.__version__, scipy=scipy.__version__,
+                              numba=numba.__version__, numba_threads=numba.get_num_threads())
+
+    print("compile times (fresh processes) ...", flush=True)
+    results["compile"] = compile_times()
+
+    params = get_parameter_set("paper").replace(simulation={"dt_s": DT_S})
+    results["settings"]["surface_points"] = params.control.fuzzy_surface_points
+    cycle = cycles.load(CYCLE)
+    profile = make_profile_for_cycle(cycle, params.road, SEED, params.suspension.wheelbase_m)
+    t0 = time.perf_counter()
+    setup = prepare_ride(cycle, params, seed=SEED, profile=profile)
+    results["prepare_ride_s"] = time.perf_counter() - t0
+
+    rng = np.random.default_rng(SEED)
+    genes = random_genes(rng, max(sizes))
+    fuzzy_batch(genes[:1], params.control)  # load the surface compiler from numba's cache
+    t0 = time.perf_counter()
+    batch64 = fuzzy_batch(genes[:64], params.control)
+    results["fuzzy_batch_64_s"] = time.perf_counter() - t0
+
+    print("P = 64 batched ...", flush=True)
+    t64 = time_batch(setup, batch64, repeats)
+    med64 = statistics.median(t64)
+    results["batch64"] = {"times_s": t64, "median_s": med64, "min_s": min(t64),
+                          "evals_per_s": 64 / med64, "evals_per_s_best": 64 / min(t64)}
+
+    # What one GA generation costs: the surfaces are compiled per candidate, then simulated.
+    results["batch64"]["evals_per_s_with_surfaces"] = 64 / (med64 + results["fuzzy_batch_64_s"])
+
+    if not args.quick:
+        # Diagnostic: the same genes on a coarse 101-point surface (80 kB per candidate instead
+        # of n² · 8 B), to show how much of the cost is the surface's memory traffic.
+        coarse = params.replace(control={"fuzzy_surface_points": 101})
+        t0 = time.perf_counter()
+        batch_coarse = fuzzy_batch(genes[:64], coarse.control)
+        build = time.perf_counter() - t0
+        tc = time_batch(setup, batch_coarse, max(3, repeats - 2))
+        results["batch64_surface101"] = {"fuzzy_batch_s": build, "times_s": tc,
+                                         "median_s": statistics.median(tc),
+                                         "evals_per_s": 64 / statistics.median(tc)}
+
+    print("P = 1 single ...", flush=True)
+    batch1 = fuzzy_batch(genes[:1], params.control)
+    t1 = time_batch(setup, batch1, repeats)
+    results["single"] = {"times_s": t1, "median_s": statistics.median(t1)}
+
+    print("throughput curve ...", flush=True)
+    curve = []
+    for p in sizes:
+        b = batch64 if p == 64 else fuzzy_batch(genes[:p], params.control)
+        tp = t64 if p == 64 else time_batch(setup, b, max(3, repeats - 2))
+        m = statistics.median(tp)
+        curve.append({"P": p, "median_s": m, "evals_per_s": p / m})
+    results["curve"] = curve
+
+    print("solve_ivp reference ...", flush=True)
+    ref = reference_cost(cycle, params, batch1, profile, window_s, starts)
+    results["reference"] = ref
+    per_eval_kernel = med64 / 64
+    results["speedup_vs_reference_batched"] = ref["extrapolated_cycle_s"] / per_eval_kernel
+    results["speedup_vs_reference_single"] = (ref["extrapolated_cycle_s"]
+                                              / results["single"]["median_s"])
+    results["targets"] = {
+        "evals_per_s_batched": TARGET_EVALS_PER_S,
+        "evals_per_s_met": results["batch64"]["evals_per_s"] >= TARGET_EVALS_PER_S,
+        "speedup": TARGET_SPEEDUP,
+        "speedup_met": results["speedup_vs_reference_batched"] >= TARGET_SPEEDUP,
+    }
+
+    results["load_average_end"] = list(os.getloadavg())
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    print_table(results)
+    print(f"\nwritten {args.out}")
+    return 0
+
+
+def print_table(r: dict) -> None:
+    """Human-readable summary of the results dict."""
+    m, c = r["machine"], r["compile"]
+    print(f"\nmachine: {m['cpu']}, {m['logical_cpus']} logical CPUs, numba threads "
+          f"{m['numba_threads']}; {r['date']}; load average (1 min) "
+          f"{r['load_average_start'][0]:.1f} → {r['load_average_end'][0]:.1f}")
+    print(f"cycle {r['settings']['cycle']} 1800 s, dt {r['settings']['dt_s'] * 1e3:g} ms, "
+          f"fuzzy random genes on {r['settings']['surface_points']}-point surfaces, median of "
+          f"{r['settings']['repeats']}")
+    print(f"{'quantity':<44}{'value':>14}")
+    rows = [
+        ("compile cold (fresh cache), s", c["cold_compile_s"]),
+        ("compile warm (cache hit), s", c["warm_compile_s"]),
+        ("import evride.suspension (warm), s", c["warm_import_s"]),
+        ("prepare_ride (WLTC), s", r["prepare_ride_s"]),
+        ("fuzzy_batch P=64 (surfaces), s", r["fuzzy_batch_64_s"]),
+        ("run_ride_batch P=64, s", r["batch64"]["median_s"]),
+        ("evals/s P=64 (median)", r["batch64"]["evals_per_s"]),
+        ("evals/s P=64 (best repeat)", r["batch64"]["evals_per_s_best"]),
+        ("evals/s P=64 incl. surface build", r["batch64"]["evals_per_s_with_surfaces"]),
+        ("single evaluation P=1, s", r["single"]["median_s"]),
+        ("reference wall per simulated s, s", r["reference"]["wall_per_simulated_s"]),
+        ("reference extrapolated to cycle, s", r["reference"]["extrapolated_cycle_s"]),
+        ("speed-up per eval (P=64 batched)", r["speedup_vs_reference_batched"]),
+        ("speed-up per eval (P=1)", r["speedup_vs_reference_single"]),
+    ]
+    if "batch64_surface101" in r:
+        rows.append(("evals/s P=64, 101-point surfaces", r["batch64_surface101"]["evals_per_s"]))
+    for name, val in rows:
+        print(f"{name:<44}{val:>14.4g}")
+    print("\nP      evals/s    s/batch")
+    for row in r["curve"]:
+        print(f"{row['P']:<6}{row['evals_per_s']:>8.1f}{row['median_s']:>11.3f}")
+    t = r["targets"]
+    print(f"\ntarget >= {t['evals_per_s_batched']:g} evals/s batched: "
+          f"{'met' if t['evals_per_s_met'] else 'MISSED'}; "
+          f"target >= {t['speedup']:g}x reference: {'met' if t['speedup_met'] else 'MISSED'}")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

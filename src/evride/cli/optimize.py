@@ -1,0 +1,145 @@
+"""``evride optimize``: tune the fuzzy membership functions with the GA on one cycle (paper §4)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+from .. import cycles as _cycles
+from ._common import (
+    add_config_option,
+    add_output_options,
+    add_seed_option,
+    params_from_args,
+    positive_float,
+    print_json,
+)
+
+# (metric key, table label) of the non-optimised vs optimised table (paper Table 5 rows first)
+_ROWS: tuple[tuple[str, str], ...] = (
+    ("ride_index_m_s2", "ride index RI (m/s²)"),
+    ("max_travel_front_mm", "max front travel (mm)"),
+    ("max_travel_rear_mm", "max rear travel (mm)"),
+    ("q_loss_pct", "Q_loss, this cycle (%)"),
+    ("soc_end", "SOC end"),
+    ("avg_power_consumed_w", "actuator power consumed, mean (W)"),
+    ("avg_power_regenerated_w", "actuator power regenerated, mean (W)"),
+    ("net_battery_energy_kwh", "net battery energy (kWh)"),
+    ("wh_per_km", "consumption (Wh/km)"),
+    ("ah_throughput", "Ah throughput (Ah)"),
+    ("objective", "objective J"),
+)
+_TERMS = (("ride", "w1·RI/RI_ref"), ("travel_front", "w2·ST_f/ST_f,ref"),
+          ("travel_rear", "w3·ST_r/ST_r,ref"), ("soc", "w4·(1−SOC_end)/SOC_init"),
+          ("qloss", "w5·Q_loss/Q_loss,ref"), ("J", "J"))
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``optimize`` sub-command."""
+    p = sub.add_parser(
+        "optimize", help="tune the fuzzy controllers with the GA (paper Eq. 16)",
+        description="Tune the 15 membership-function genes of the four fuzzy corner controllers "
+                    "with pymoo's GA against J of paper Eq. 16 (ride, front and rear travel, "
+                    "SOC, capacity fade), normalised by the non-optimised controller on the same "
+                    "cycle and road. Checkpoints every generation into --out; --resume "
+                    "continues a run exactly.")
+    p.add_argument("--cycle", required=True, metavar="CYCLE",
+                   help="one of " + ", ".join(_cycles.builtin_names())
+                        + " (aliases allowed) or a CSV file")
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="use only the first S seconds of the cycle (quick runs)")
+    p.add_argument("--generations", type=_positive_int, default=None, metavar="N",
+                   help="generations, the first being the initial population (default from the "
+                        "parameters, 40)")
+    p.add_argument("--population", type=_positive_int, default=None, metavar="M",
+                   help="population size (default from the parameters, 40)")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the run checkpointed in DIR (same settings required)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_seed_option(p)
+    add_config_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``evride optimize``."""
+    from ..optimize import StudyEvaluator, optimize_controller
+
+    params = params_from_args(args)
+    cycle = _cycles.load(args.cycle)
+    if args.duration is not None:
+        cycle = cycle.head(args.duration)
+    evaluator = StudyEvaluator(cycle, params, seed=args.seed)
+    out = args.out if args.out is not None else args.resume
+    result = optimize_controller(
+        evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
+        progress=False if (args.quiet or args.json) else None,
+        generations=args.generations, population=args.population,
+    )
+    ref, best = result.reference_metrics, result.best_metrics
+    if args.json:
+        print_json({
+            "cycle": cycle.name, "seed": args.seed, "best_J": result.best_J,
+            "best_terms": result.best_terms, "reference_terms": result.reference_terms,
+            "best_genes": result.best_genes.tolist(), "generations_run": result.generations_run,
+            "stop_reason": result.stop_reason,
+            "non_optimised": ref, "optimised": best,
+            "out": None if out is None else str(out),
+        })
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(soft_wrap=True)
+    console.print(f"[bold]{cycle.name}[/bold]: best J = {result.best_J:.6f} "
+                  f"(non-optimised {result.reference_terms['J']:.6f}) after "
+                  f"{result.generations_run} generations, stop: {result.stop_reason}")
+    t = Table(title="objective terms (paper Eq. 16)")
+    for col in ("term", "non-optimised", "optimised"):
+        t.add_column(col, justify="left" if col == "term" else "right")
+    for key, label in _TERMS:
+        t.add_row(label, _fmt(result.reference_terms.get(key)), _fmt(result.best_terms.get(key)))
+    console.print(t)
+    m = Table(title="non-optimised vs optimised")
+    for col in ("quantity", "non-optimised", "optimised", "change"):
+        m.add_column(col, justify="left" if col == "quantity" else "right")
+    for key, label in _ROWS:
+        a, b = ref.get(key), best.get(key)
+        m.add_row(label, _fmt(a), _fmt(b), _change(a, b))
+    console.print(m)
+    if out is not None:
+        console.print(f"written: {out}")
+    return 0
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v)
+    v = float(v)
+    if not math.isfinite(v):
+        return str(v)
+    return f"{v:.4e}" if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e5) else f"{v:.5g}"
+
+
+def _change(a: Any, b: Any) -> str:
+    try:
+        a, b = float(a), float(b)
+    except (TypeError, ValueError):
+        return "-"
+    if a == 0 or not (math.isfinite(a) and math.isfinite(b)):
+        return "-"
+    return f"{100.0 * (b - a) / abs(a):+.2f} %"

@@ -1,0 +1,58 @@
+"""``evride reproduce``: the paper's Table 5 and figures, beside passive and skyhook baselines."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from ._common import add_config_option, add_seed_option, params_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``reproduce`` sub-command."""
+    p = sub.add_parser(
+        "reproduce", help="reproduce the paper's Table 5 and Figures 4, 9-15",
+        description="Per drive cycle, on one seeded ISO 8608 road: run the passive car, skyhook, "
+        "the non-optimised fuzzy controller and the GA-optimised one; write table5.csv/.md, "
+        "summary.json, time series and figures into --out (atomically; GA checkpoints in "
+        "OUT/<cycle>/ga/ let an interrupted run resume).")
+    p.add_argument("--quick", action="store_true",
+                   help="small GA (12 x 6) for a fast check; the model is unchanged")
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("results"),
+                   help="results folder (default: results/)")
+    add_seed_option(p)
+    add_config_option(p)
+    p.add_argument("--cycles", nargs="+", metavar="CYCLE", default=["udds", "nedc", "wltc3b"],
+                   help="drive cycles (default: udds nedc wltc3b; aliases such as wltc3 work)")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bars or stage messages on stderr")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the study and print Table 5 (Markdown) and the wall time."""
+    from ..study import run_study
+
+    t0 = time.perf_counter()
+    params = params_from_args(args)
+    handler = None
+    if not args.quiet:
+        # stage messages of the study (GA done, figures drawn) on stderr, as the progress bars
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("evride: %(message)s"))
+        log = logging.getLogger("evride.study")
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+    try:
+        result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
+                           quick=args.quick, progress=not args.quiet)
+    finally:
+        if handler is not None:
+            logging.getLogger("evride.study").removeHandler(handler)
+    sys.stdout.write(result.markdown)
+    sys.stdout.write(f"\nResults in {result.out_dir}/ ({len(result.files)} files); "
+                     f"wall time {time.perf_counter() - t0:.1f} s\n")
+    return 0

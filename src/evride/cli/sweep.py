@@ -1,0 +1,122 @@
+"""``evride sweep``: a parameter sweep from a TOML file (see :mod:`evride.sweep` for the format)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any, TextIO
+
+
+def _positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
+    return v
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``sweep`` sub-command."""
+    p = sub.add_parser(
+        "sweep", help="run a parameter sweep (simulations or GA optimisations) from a TOML file",
+        description="Run every point of a sweep file (cycles x seeds x controllers x grid "
+        "values) and write results.parquet, results.csv and sweep_<metric>.png into --out. "
+        "Finished points are kept in OUT/points/, so an interrupted sweep resumes where it "
+        "stopped. See the evride.sweep module documentation for the file format.")
+    p.add_argument("--config", metavar="FILE", type=Path, required=True,
+                   help="sweep TOML file")
+    p.add_argument("--out", metavar="DIR", type=Path, default=None,
+                   help="results folder (default: sweep-<config stem>/ in the working folder)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--dask-workers", metavar="N", type=_positive_int, default=None,
+                       help="run on a local Dask cluster of N single-threaded worker processes")
+    where.add_argument("--scheduler", metavar="ADDR", default=None,
+                       help="run on the Dask cluster whose scheduler is at ADDR "
+                       "(tcp://HOST:PORT)")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+class _Progress:
+    """``points done/total, ETA`` on one rewritten stderr line (only on a terminal)."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.width = 0
+
+    def __call__(self, state: Any) -> None:
+        eta = "?" if math.isnan(state.eta_s) else _duration(state.eta_s)
+        text = (f"evride sweep: {state.done}/{state.total} points "
+                f"({state.reused} reused), elapsed {_duration(state.elapsed_s)}, ETA {eta}")
+        self.stream.write("\r" + text.ljust(self.width))
+        self.stream.flush()
+        self.width = len(text)
+
+    def close(self) -> None:
+        if self.width:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _duration(s: float) -> str:
+    s = max(0.0, s)
+    if s < 60:
+        return f"{s:.0f} s"
+    if s < 3600:
+        return f"{s // 60:.0f} min {s % 60:02.0f} s"
+    return f"{s // 3600:.0f} h {s % 3600 / 60:02.0f} min"
+
+
+@contextlib.contextmanager
+def _client(args: argparse.Namespace) -> Iterator[Any]:
+    if args.dask_workers is None and args.scheduler is None:
+        yield None
+        return
+    from ..optimize.distributed import dask_client
+
+    with dask_client(scheduler=args.scheduler, n_workers=args.dask_workers) as client:
+        yield client
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the sweep, run the missing points, print a summary."""
+    from ..sweep import load_sweep, run_sweep
+
+    spec = load_sweep(args.config)
+    out = args.out if args.out is not None else Path(f"sweep-{args.config.stem}")
+    progress = None if args.quiet or not sys.stderr.isatty() else _Progress(sys.stderr)
+    try:
+        with _client(args) as client:
+            result = run_sweep(spec, out, client=client, progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    _print_summary(spec, result)
+    return 0
+
+
+def _print_summary(spec: Any, result: Any) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    from ._common import _fmt
+
+    table = result.table
+    t = Table(title=f"evride sweep: {len(table)} points, metric {spec.metric}")
+    cols = ["point", "cycle", "seed", "controller", *spec.swept_keys, spec.metric]
+    for c in cols:
+        t.add_column(c, justify="left" if c in ("cycle", "controller") else "right")
+    for _, row in table.iterrows():
+        t.add_row(*(_fmt(row[c].item() if hasattr(row[c], "item") else row[c]) for c in cols))
+    console = Console(soft_wrap=True)
+    console.print(t)
+    console.print(f"{result.n_computed} computed, {result.n_reused} reused, "
+                  f"{result.wall_s:.1f} s; results in {result.out_dir}/ "
+                  f"({', '.join(str(f) for f in result.files)})")

@@ -1,0 +1,130 @@
+"""Algebraic loop of the fuzzy controller's acceleration input (DESIGN §4 "stability").
+
+Input 2 of each corner controller is the corner body acceleration Dd, and the actuator force
+reaches that acceleration instantly through the body. With F = −u·F_max and
+u = S(d/v_s, Dd/a_s), a small change δa of the corner accelerations changes the commanded forces
+by δF = −(F_max/a_s)·diag(∂S/∂y)·δa, and the forces change the accelerations by δa = A·δF, where
+A (4 × 4) is the corner mobility matrix of the rigid body:
+
+    A_ij = 1/m_s + x_i·x_j/I_y + y_i·y_j/I_x,
+    x = (a, a, −b, −b),  y = (w_f/2, −w_f/2, w_r/2, −w_r/2)
+
+(corner order FL, FR, RL, RR; forces on the wheels do not enter the body accelerations). Where
+S falls with Dd (Table 4 rows NB and PB) the loop is positive; with the 10 ms actuator lag a
+one-step discrete loop grows when its gain exceeds 1. The gain is bounded by
+
+    g = F_max·max|∂S/∂y|/a_s · λ,
+
+with λ = λ_max(A) ("full": the worst pattern over the four corners, here the roll mode, in
+which Table 4's point-symmetric rows NB/PB give all four corners the same slope) or
+λ = max_i A_ii = 1/m_eff ("corner": one corner alone, 1/m_eff = 1/m_s + x_i²/I_y + y_i²/I_x).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..params.control import ControlParams
+from ..params.suspension import SuspensionParams
+from .fuzzy import control_surfaces, surface_grid, validate_breakpoints
+
+__all__ = ["corner_effective_mass_kg", "corner_mobility_matrix", "loop_gain",
+           "max_acceleration_slope"]
+
+
+def corner_mobility_matrix(suspension: SuspensionParams) -> np.ndarray:
+    """Corner body acceleration per unit corner force, A (4, 4) in 1/kg (FL, FR, RL, RR).
+
+    Parameters
+    ----------
+    suspension : SuspensionParams
+        Sprung mass, pitch and roll inertia, a, b and the tracks.
+
+    Returns
+    -------
+    numpy.ndarray, shape (4, 4)
+        Symmetric positive semi-definite; A[i, j] = ∂(z̈_s,i)/∂F_j.
+    """
+    if not isinstance(suspension, SuspensionParams):
+        raise ParameterError(
+            f"suspension must be a SuspensionParams, got {type(suspension).__name__}")
+    s = suspension
+    a, b = s.cg_to_front_axle_m, s.cg_to_rear_axle_m
+    x = np.array([a, a, -b, -b])  # pitch lever, nose-up positive (DESIGN §3)
+    y = 0.5 * np.array([s.track_front_m, -s.track_front_m, s.track_rear_m, -s.track_rear_m])
+    return (1.0 / s.sprung_mass_kg + np.outer(x, x) / s.pitch_inertia_kg_m2
+            + np.outer(y, y) / s.roll_inertia_kg_m2)
+
+
+def corner_effective_mass_kg(suspension: SuspensionParams) -> np.ndarray:
+    """Effective body mass m_eff (4,) seen by a vertical force at each corner alone (kg).
+
+    With the paper's values: ≈ 391 kg front, 370 kg rear.
+    """
+    return 1.0 / np.diag(corner_mobility_matrix(suspension))
+
+
+def max_acceleration_slope(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
+    """max |∂S/∂y| (P,) of the compiled surfaces the kernel interpolates.
+
+    Parameters
+    ----------
+    breakpoints : array_like, shape (P, 3, 5) or (3, 5)
+    n_points : int
+        Surface grid size.
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+
+    Notes
+    -----
+    Within a cell the bilinear surface's y-slope is a blend of the slopes of its two y-edges,
+    so the largest grid difference is exactly the largest slope the kernel sees. It converges
+    from below to the slope of direct inference as the grid is refined (default partition:
+    7.87 at 561 points, ≈ 8.5 in the limit, a spike at (±0.75, ±0.75) where Table 4 puts PB next
+    to NB).
+    """
+    bp = validate_breakpoints(breakpoints)
+    h = np.diff(surface_grid(n_points)[:2])[0]
+    s = control_surfaces(bp, n_points)
+    return np.abs(np.diff(s, axis=2)).max(axis=(1, 2)) / h
+
+
+def loop_gain(breakpoints: np.ndarray, control: ControlParams, suspension: SuspensionParams,
+              *, coupling: str = "full", n_points: int | None = None) -> float | np.ndarray:
+    """Gain of the acceleration feedback loop; below 1 the loop cannot run away.
+
+    Parameters
+    ----------
+    breakpoints : array_like, shape (3, 5) or (P, 3, 5)
+        Fuzzy breakpoints (input 1, input 2, output).
+    control : ControlParams
+        a_s (``fuzzy_acceleration_scale_m_per_s2``), F_max and the surface size.
+    suspension : SuspensionParams
+        Body mass, inertias and geometry.
+    coupling : {"full", "corner"}
+        ``"full"``: λ_max of the corner mobility matrix (all four controllers together, a
+        rigorous bound); ``"corner"``: the worst single corner, 1/m_eff (DESIGN §4's m_corner).
+    n_points : int, optional
+        Surface grid size (default ``control.fuzzy_surface_points``).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        g = F_max·max|∂S/∂y|/(a_s·m_eff); a float for one (3, 5) set, else shape (P,).
+    """
+    if not isinstance(control, ControlParams):
+        raise ParameterError(f"control must be a ControlParams, got {type(control).__name__}")
+    mob = corner_mobility_matrix(suspension)
+    if coupling == "full":
+        lam = float(np.linalg.eigvalsh(mob)[-1])
+    elif coupling == "corner":
+        lam = float(np.diag(mob).max())
+    else:
+        raise ParameterError(f"coupling={coupling!r} is not allowed; choose 'full' or 'corner'")
+    n = control.fuzzy_surface_points if n_points is None else n_points
+    slope = max_acceleration_slope(breakpoints, n)
+    g = control.fuzzy_max_force_N * slope * lam / control.fuzzy_acceleration_scale_m_per_s2
+    return float(g[0]) if np.ndim(breakpoints) == 2 else g

@@ -1,0 +1,146 @@
+"""Progress of the GA on stderr: generation, best and mean J, evaluations per second, ETA.
+
+Shown only when asked for and when stderr is a terminal, so logs, pipes and CI stay clean.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+__all__ = ["GenerationRecord", "NullProgress", "ProgressReporter", "RichProgress",
+           "make_progress"]
+
+
+@dataclass(frozen=True)
+class GenerationRecord:
+    """One row of the optimisation history (also what a progress reporter is shown).
+
+    Attributes
+    ----------
+    generation : int
+        Generation number (1 = the evaluated initial population).
+    best_J, mean_J : float
+        Best and mean J of the population after survival.
+    n_evals : int
+        Cumulative candidate evaluations.
+    elapsed_s : float
+        Cumulative wall time (s).
+    evals_per_s : float
+        Evaluations per second in this generation.
+    """
+
+    generation: int
+    best_J: float
+    mean_J: float
+    n_evals: int
+    elapsed_s: float
+    evals_per_s: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict (one history row)."""
+        return dict(self.__dict__)
+
+
+@runtime_checkable
+class ProgressReporter(Protocol):
+    """Receives the run's progress: ``start``, one ``update`` per generation, ``close``."""
+
+    def start(self, total_generations: int, completed: int) -> None: ...
+
+    def update(self, record: GenerationRecord) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class NullProgress:
+    """Shows nothing."""
+
+    def start(self, total_generations: int, completed: int) -> None:
+        """Do nothing."""
+
+    def update(self, record: GenerationRecord) -> None:
+        """Do nothing."""
+
+    def close(self) -> None:
+        """Do nothing."""
+
+
+class RichProgress:
+    """A rich progress bar on stderr.
+
+    Parameters
+    ----------
+    description : str
+        Text before the bar (e.g. the cycle name).
+    """
+
+    def __init__(self, description: str = "optimising") -> None:
+        self.description = description
+        self._progress: Any = None
+        self._task: Any = None
+
+    def start(self, total_generations: int, completed: int) -> None:
+        """Open the bar with ``completed`` of ``total_generations`` done (resume)."""
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._progress = Progress(
+            TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("best J {task.fields[best]}  mean J {task.fields[mean]}  "
+                       "{task.fields[rate]} evals/s"),
+            TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+            console=Console(stderr=True), transient=False,
+        )
+        self._progress.start()
+        self._task = self._progress.add_task(self.description, total=total_generations,
+                                             completed=completed, best="-", mean="-", rate="-")
+
+    def update(self, record: GenerationRecord) -> None:
+        """Advance to ``record.generation``."""
+        if self._progress is None:
+            return
+        self._progress.update(self._task, completed=record.generation,
+                              best=f"{record.best_J:.5f}", mean=f"{record.mean_J:.5f}",
+                              rate=f"{record.evals_per_s:.1f}")
+
+    def close(self) -> None:
+        """Stop the bar (leaves the last line on screen)."""
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+
+
+def make_progress(progress: bool | ProgressReporter | None, description: str = "optimising",
+                  stream: Any = None) -> ProgressReporter:
+    """The reporter for a ``progress`` argument.
+
+    Parameters
+    ----------
+    progress : bool, ProgressReporter or None
+        ``False`` → silent; ``True`` or ``None`` → a rich bar if ``stream`` is a terminal, else
+        silent; a reporter object → used as is.
+    description : str
+        Bar label.
+    stream : file, optional
+        Stream checked for a terminal (default ``sys.stderr``).
+    """
+    if progress is False:
+        return NullProgress()
+    if progress is None or progress is True:
+        s = sys.stderr if stream is None else stream
+        isatty = getattr(s, "isatty", None)
+        return RichProgress(description) if callable(isatty) and isatty() else NullProgress()
+    if isinstance(progress, ProgressReporter):
+        return progress
+    from ..errors import ParameterError
+
+    raise ParameterError(f"progress={progress!r} must be True, False, None or a ProgressReporter")

@@ -1,0 +1,498 @@
+"""The GA loop: pymoo's GA driven generation by generation with ask/tell (paper §4).
+
+Each generation is one vectorised evaluation of the whole population by the executor, then
+pymoo's survival; after it the runner records the history, checks the stall criterion, writes a
+checkpoint and reports progress. Driving the loop ourselves (instead of ``pymoo.optimize.minimize``)
+is what makes exact checkpoints possible without pickling the algorithm.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DataError, ParameterError
+from ..io import atomic_write_json, atomic_write_text
+from ..objective import TERM_NAMES, ObjectiveReference, objective_terms
+from ..params import Parameters
+from .checkpoint import Checkpoint
+from .evaluator import GeneEvaluator
+from .executors import Executor, InProcessExecutor
+from .problem import METRIC_PREFIX, TERM_PREFIX, ControllerTuningProblem
+from .progress import GenerationRecord, ProgressReporter, make_progress
+
+__all__ = ["HISTORY_COLUMNS", "OptimizationResult", "optimize_controller"]
+
+HISTORY_COLUMNS = ("generation", "best_J", "mean_J", "n_evals", "elapsed_s", "evals_per_s")
+RESULT_NAME = "result.json"
+
+
+@dataclass
+class OptimizationResult:
+    """Outcome of :func:`optimize_controller`.
+
+    Attributes
+    ----------
+    best_genes : numpy.ndarray, shape (15,)
+        Genes of the best controller found.
+    best_J : float
+        Its objective J.
+    best_terms : dict of str to float
+        Its weighted terms (``ride``, ``travel_front``, ``travel_rear``, ``soc``, ``qloss``) and
+        ``J``.
+    best_metrics : dict of str to float
+        All its metrics (DESIGN §6 keys, ``objective`` = J, and the extra ride keys).
+    history : pandas.DataFrame
+        One row per generation: :data:`HISTORY_COLUMNS` (``elapsed_s``/``evals_per_s`` are wall
+        clock and differ between otherwise identical runs).
+    final_population_genes : numpy.ndarray, shape (P, 15)
+        Last population, best first.
+    final_population_J : numpy.ndarray, shape (P,)
+        Its J values.
+    reference : ObjectiveReference
+        Normalisers (non-optimised controller).
+    reference_metrics : dict of str to float
+        Metrics of the non-optimised controller (``objective`` = its J).
+    reference_terms : dict of str to float
+        Its weighted terms and J (ride, travel and fade terms equal their weights).
+    settings : dict
+        Run settings (population, budget, GA operators, weights, fingerprints, versions).
+    seed : int
+        GA seed.
+    stop_reason : str
+        ``"generations"`` (budget reached), ``"stall"`` or ``"no offspring"``.
+    """
+
+    best_genes: np.ndarray
+    best_J: float
+    best_terms: dict[str, float]
+    best_metrics: dict[str, float]
+    history: pd.DataFrame
+    final_population_genes: np.ndarray
+    final_population_J: np.ndarray
+    reference: ObjectiveReference
+    reference_metrics: dict[str, float]
+    reference_terms: dict[str, float]
+    settings: dict[str, Any]
+    seed: int
+    stop_reason: str = "generations"
+
+    @property
+    def generations_run(self) -> int:
+        """Number of completed generations."""
+        return len(self.history)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of everything (history as a list of rows)."""
+        return {
+            "best_J": self.best_J,
+            "best_genes": self.best_genes.tolist(),
+            "best_terms": self.best_terms,
+            "best_metrics": self.best_metrics,
+            "reference": self.reference.to_dict(),
+            "reference_metrics": self.reference_metrics,
+            "reference_terms": self.reference_terms,
+            "seed": self.seed,
+            "stop_reason": self.stop_reason,
+            "settings": self.settings,
+            "final_population_genes": self.final_population_genes.tolist(),
+            "final_population_J": self.final_population_J.tolist(),
+            "history": self.history.to_dict(orient="records"),
+        }
+
+    def save(self, directory: str | os.PathLike[str]) -> Path:
+        """Write ``result.json`` (everything, exact), ``history.csv`` and ``population.csv``.
+
+        Each file is written atomically. Returns the folder.
+        """
+        d = Path(directory)
+        d.mkdir(parents=True, exist_ok=True)
+        atomic_write_json(d / RESULT_NAME, {"format": "evride-optimization-result", "version": 1,
+                                            **self.to_dict()})
+        atomic_write_text(d / "history.csv", self.history.to_csv(index=False))
+        cols = [f"gene_{i}" for i in range(self.final_population_genes.shape[1])]
+        pop = pd.DataFrame(self.final_population_genes, columns=cols)
+        pop.insert(0, "J", self.final_population_J)
+        atomic_write_text(d / "population.csv", pop.to_csv(index=False))
+        return d
+
+    @classmethod
+    def load(cls, directory: str | os.PathLike[str]) -> OptimizationResult:
+        """Read a folder written by :meth:`save`.
+
+        Raises
+        ------
+        ParameterError
+            If ``directory/result.json`` does not exist.
+        DataError
+            If it is not an optimisation result.
+        """
+        path = Path(directory) / RESULT_NAME
+        if not path.is_file():
+            raise ParameterError(f"no optimisation result at {str(path)!r}")
+        try:
+            obj = json.loads(path.read_text(encoding="utf-8"))
+            if obj.get("format") != "evride-optimization-result":
+                raise ValueError("wrong format tag")
+            hist = pd.DataFrame(obj["history"], columns=list(HISTORY_COLUMNS))
+            return cls(
+                best_genes=np.asarray(obj["best_genes"], dtype=float),
+                best_J=float(obj["best_J"]),
+                best_terms={k: float(v) for k, v in obj["best_terms"].items()},
+                best_metrics=dict(obj["best_metrics"]),
+                history=hist,
+                final_population_genes=np.asarray(obj["final_population_genes"], dtype=float),
+                final_population_J=np.asarray(obj["final_population_J"], dtype=float),
+                reference=ObjectiveReference.from_dict(obj["reference"]),
+                reference_metrics=dict(obj["reference_metrics"]),
+                reference_terms={k: float(v) for k, v in obj["reference_terms"].items()},
+                settings=dict(obj["settings"]),
+                seed=int(obj["seed"]),
+                stop_reason=str(obj["stop_reason"]),
+            )
+        except (KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
+            raise DataError(f"{str(path)!r} is not a readable evride optimisation result: "
+                            f"{exc}") from None
+
+
+def _sampling_with(seeded: np.ndarray) -> Any:
+    """pymoo sampling: uniform in the box, the first rows replaced by ``seeded``."""
+    from pymoo.core.sampling import Sampling
+
+    class SeededUniformSampling(Sampling):
+        """Uniform random sampling whose first rows are given (the non-optimised genes)."""
+
+        def _do(self, problem: Any, n_samples: int, *args: Any, random_state: Any = None,
+                **kwargs: Any) -> np.ndarray:
+            xl, xu = problem.bounds()
+            # Draw all n_samples rows (so the stream consumed does not depend on how many rows
+            # are seeded) and overwrite the first ones.
+            X = xl + (xu - xl) * random_state.random((n_samples, problem.n_var))
+            k = min(len(seeded), n_samples)
+            X[:k] = seeded[:k]
+            return X
+
+    return SeededUniformSampling()
+
+
+def _make_algorithm(pop_size: int, default: np.ndarray, params: Parameters) -> Any:
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+
+    o = params.optimizer
+    # Tournament selection (binary, by CV then J) is pymoo's GA default and is kept.
+    return GA(
+        pop_size=pop_size,
+        sampling=_sampling_with(default[None, :]),
+        crossover=SBX(prob=o.crossover_prob, eta=o.crossover_eta),
+        mutation=PM(eta=o.mutation_eta),
+        eliminate_duplicates=True,
+    )
+
+
+def _check_int(name: str, value: Any, lo: int) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < lo:
+        raise ParameterError(f"{name}={value!r} must be an integer >= {lo}")
+    return int(value)
+
+
+def _scalar_dict(metrics: Mapping[str, Any], index: int = 0) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        a = np.atleast_1d(np.asarray(v))
+        x = a[index].item()
+        out[k] = bool(x) if k == "diverged" else float(x)
+    return out
+
+
+def _settings(evaluator: GeneEvaluator, params: Parameters, pop_size: int, n_gen: int,
+              seed: int, lo: np.ndarray, hi: np.ndarray, default: np.ndarray) -> dict[str, Any]:
+    import pymoo
+
+    from .. import __version__
+
+    opt = params.optimizer
+    return {
+        "cycle": getattr(getattr(evaluator, "cycle", None), "name", None),
+        "road_seed": getattr(evaluator, "seed", None),
+        "seed": seed,
+        "population_size": pop_size,
+        "generations": n_gen,
+        "stall_generations": opt.stall_generations,
+        "stall_tolerance": opt.stall_tolerance,
+        "crossover_eta": opt.crossover_eta,
+        "mutation_eta": opt.mutation_eta,
+        "crossover_prob": opt.crossover_prob,
+        "objective": dict(params.objective.__dict__),
+        "gene_lower": lo.tolist(),
+        "gene_upper": hi.tolist(),
+        "default_genes": default.tolist(),
+        "evaluator_fingerprint": evaluator.fingerprint(),
+        "pymoo_version": pymoo.__version__,
+        "evride_version": __version__,
+    }
+
+
+#: settings that may differ between a run and its resume: the budget can be extended, and the
+#: package version is informative only.
+_NOT_HASHED = ("generations", "evride_version")
+
+
+def _fingerprint(settings: Mapping[str, Any]) -> str:
+    core = {k: v for k, v in settings.items() if k not in _NOT_HASHED}
+    return hashlib.sha256(json.dumps(core, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def _mismatch_message(old: Mapping[str, Any], new: Mapping[str, Any], where: str) -> str:
+    diffs = []
+    for k in sorted(set(old) | set(new)):
+        if k in _NOT_HASHED or old.get(k) == new.get(k):
+            continue
+        a, b = repr(old.get(k)), repr(new.get(k))
+        if k == "evaluator_fingerprint":
+            a = b = "(model parameters, cycle or road differ)"
+            diffs.append(f"{k} {a}")
+            continue
+        diffs.append(f"{k}: checkpoint {a[:60]} vs now {b[:60]}")
+    detail = "; ".join(diffs) if diffs else "settings differ"
+    return (f"resume: the checkpoint in {where!r} was made with other settings ({detail}); "
+            "resume with the same cycle, parameters, road seed, GA seed and population, or start "
+            "a new run in another folder")
+
+
+def _stalled(best: list[float], stall_generations: int, tol: float) -> bool:
+    """True when the best J improved by at most ``tol`` (relative) over the last window."""
+    if len(best) <= stall_generations:
+        return False
+    old, new = best[-1 - stall_generations], best[-1]
+    return (old - new) <= tol * max(abs(old), 1e-300)
+
+
+def _extras(pop: Any) -> dict[str, np.ndarray]:
+    """Per-individual ``metric:*``/``term:*`` arrays of a pymoo population."""
+    if len(pop) == 0:
+        return {}
+    keys = [k for k in pop[0].data if k.startswith((METRIC_PREFIX, TERM_PREFIX))]
+    return {k: np.asarray(pop.get(k), dtype=float) for k in keys}
+
+
+def optimize_controller(
+    evaluator: GeneEvaluator,
+    params: Parameters,
+    *,
+    seed: int = 1,
+    out_dir: str | os.PathLike[str] | None = None,
+    resume: str | os.PathLike[str] | None = None,
+    progress: bool | ProgressReporter | None = None,
+    executor: Executor | None = None,
+    generations: int | None = None,
+    population: int | None = None,
+    reference: ObjectiveReference | None = None,
+    callback: Callable[[GenerationRecord], None] | None = None,
+) -> OptimizationResult:
+    """Tune the fuzzy membership functions with pymoo's GA (paper §4, Eq. 16).
+
+    Parameters
+    ----------
+    evaluator : GeneEvaluator
+        Evaluates gene vectors (normally :class:`~evride.optimize.StudyEvaluator` on a cycle); also
+        supplies the gene bounds, the non-optimised genes and a fingerprint.
+    params : Parameters
+        ``params.optimizer`` (GA settings, stall criterion) and ``params.objective`` (weights,
+        divergence penalty).
+    seed : int
+        GA seed (pymoo's ``random_state`` = ``numpy.random.default_rng(seed)``).
+    out_dir : path, optional
+        Folder for ``checkpoint.json`` (rewritten atomically after every generation) and, at the
+        end, the :class:`OptimizationResult` files. Default: the ``resume`` folder, else none.
+    resume : path, optional
+        Folder of a checkpoint to continue from. The result equals, bit for bit, that of an
+        uninterrupted run with the same settings (wall-clock columns aside). The generation
+        budget may be raised on resume; every other setting must match.
+    progress : bool, ProgressReporter or None
+        Progress on stderr (rich bar: generation, best/mean J, evals/s, ETA) when stderr is a
+        terminal; ``False`` silences it; a reporter object receives the records.
+    executor : Executor, optional
+        Who evaluates each population; default :class:`InProcessExecutor` on ``evaluator``
+        (one batched kernel call). An executor passed in is not closed here.
+    generations, population : int, optional
+        Override ``params.optimizer.generations`` / ``population_size``. Generation 1 is the
+        evaluated initial population, so a run evaluates about population × generations
+        candidates.
+    reference : ObjectiveReference, optional
+        Normalisers to use instead of the non-optimised controller's values (e.g. to put several
+        runs on one scale). The non-optimised genes are evaluated once in any case, for
+        ``reference_metrics``.
+    callback : callable, optional
+        Called with each :class:`GenerationRecord` after its checkpoint is written (an exception
+        raised there stops the run, leaving a resumable checkpoint).
+
+    Returns
+    -------
+    OptimizationResult
+
+    Raises
+    ------
+    ParameterError
+        Generations or population below their minimum, a bad seed, a non-optimised gene vector
+        outside the bounds, a diverging reference, or a resume folder with other settings.
+
+    Notes
+    -----
+    The non-optimised genes are the first individual of the initial population (the rest is
+    uniform in the box), and pymoo's GA survival is elitist, so the optimum returned is never
+    worse than the non-optimised controller: ``best_J <= reference_terms["J"]``.
+    Stall: the run stops early when the best J improved by at most ``stall_tolerance``
+    (relative) over the last ``stall_generations`` generations.
+    """
+    from pymoo.core.population import Population
+    from pymoo.core.termination import NoTermination
+
+    opt = params.optimizer
+    n_gen = _check_int("generations", opt.generations if generations is None else generations, 1)
+    pop_size = _check_int("population", opt.population_size if population is None else population,
+                          2)
+    seed = _check_int("seed", seed, 0)
+    lo, hi = (np.asarray(b, dtype=float) for b in evaluator.gene_bounds())
+    default = np.asarray(evaluator.default_genes(), dtype=float)
+    if default.shape != lo.shape or np.any(default < lo) or np.any(default > hi):
+        raise ParameterError(
+            f"non-optimised genes {default.tolist()} must lie inside the gene bounds "
+            f"[{lo.tolist()}, {hi.tolist()}]"
+        )
+    settings = _settings(evaluator, params, pop_size, n_gen, seed, lo, hi, default)
+    fingerprint = _fingerprint(settings)
+
+    ckpt: Checkpoint | None = None
+    if resume is not None:
+        ckpt = Checkpoint.load(resume)
+        if ckpt.fingerprint != fingerprint:
+            raise ParameterError(_mismatch_message(ckpt.settings, settings, str(resume)))
+    out_path = Path(out_dir) if out_dir is not None else (Path(resume) if resume else None)
+
+    own_executor = executor is None
+    exe: Executor = InProcessExecutor(evaluator) if executor is None else executor
+    reporter = make_progress(progress, description=str(settings["cycle"] or "optimising"))
+    try:
+        if ckpt is not None:
+            ref = ObjectiveReference.from_dict(ckpt.reference)
+            ref_metrics = dict(ckpt.reference_metrics)
+        else:
+            ref_raw = exe.evaluate(default[None, :])
+            ref = reference if reference is not None else ObjectiveReference.from_metrics(ref_raw)
+            ref_metrics = _scalar_dict(ref_raw)
+        ref_terms = _scalar_dict(objective_terms(ref_metrics, ref, params.objective))
+        ref_metrics["objective"] = ref_terms["J"]
+
+        problem = ControllerTuningProblem(exe, ref, params.objective, lo, hi)
+        algorithm = _make_algorithm(pop_size, default, params)
+        algorithm.setup(problem, seed=seed, termination=NoTermination(), verbose=False)
+
+        history: list[dict[str, Any]] = []
+        gen, n_evals, elapsed = 0, 0, 0.0
+        stop_reason: str | None = None
+        if ckpt is not None:
+            # Bring the fresh algorithm to the checkpointed state: the first ask() only draws the
+            # initial sample (discarded; the RNG state is overwritten below), tell() installs the
+            # saved survivors as the current population without evaluating them.
+            algorithm.ask()
+            pop = Population.new("X", ckpt.X)
+            pop.set("F", ckpt.F[:, None])
+            for k, v in ckpt.data.items():
+                pop.set(k, v)
+            algorithm.tell(infills=pop)
+            algorithm.random_state.bit_generator.state = ckpt.rng_state
+            algorithm.n_iter = ckpt.generation + 1
+            history = [dict(r) for r in ckpt.history]
+            gen, n_evals, elapsed = ckpt.generation, ckpt.n_evals, ckpt.elapsed_s
+            # A run stopped by the budget can be extended; one that stalled or ran dry cannot.
+            stop_reason = ckpt.stop_reason if ckpt.stop_reason != "generations" else None
+
+        reporter.start(n_gen, min(gen, n_gen))
+        while stop_reason is None and gen < n_gen:
+            t0 = time.perf_counter()
+            infills = algorithm.ask()
+            if infills is None or len(infills) == 0:
+                stop_reason = "no offspring"
+                break
+            algorithm.evaluator.eval(problem, infills)
+            algorithm.tell(infills=infills)
+            dt = time.perf_counter() - t0
+            gen += 1
+            n_evals += len(infills)
+            elapsed += dt
+            F = np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0]
+            record = GenerationRecord(generation=gen, best_J=float(F.min()),
+                                      mean_J=float(F.mean()), n_evals=n_evals,
+                                      elapsed_s=elapsed,
+                                      evals_per_s=len(infills) / dt if dt > 0 else math.inf)
+            history.append(record.as_dict())
+            if _stalled([r["best_J"] for r in history], opt.stall_generations,
+                        opt.stall_tolerance):
+                stop_reason = "stall"
+            elif gen >= n_gen:
+                stop_reason = "generations"
+            if out_path is not None:
+                Checkpoint(
+                    fingerprint=fingerprint, generation=gen, n_evals=n_evals, elapsed_s=elapsed,
+                    rng_state=algorithm.random_state.bit_generator.state,
+                    X=np.asarray(algorithm.pop.get("X"), dtype=float), F=F,
+                    data=_extras(algorithm.pop), history=history,
+                    reference=ref.to_dict(), reference_metrics=ref_metrics,
+                    settings=settings, stop_reason=stop_reason,
+                ).save(out_path)
+            reporter.update(record)
+            if callback is not None:
+                callback(record)
+        if stop_reason is None:
+            stop_reason = "generations"
+
+        result = _build_result(algorithm.pop, history, ref, ref_metrics, ref_terms, settings,
+                               seed, stop_reason)
+    finally:
+        reporter.close()
+        if own_executor:
+            exe.close()
+    if out_path is not None:
+        result.save(out_path)
+    return result
+
+
+def _build_result(pop: Any, history: list[dict[str, Any]], ref: ObjectiveReference,
+                  ref_metrics: dict[str, Any], ref_terms: dict[str, Any],
+                  settings: dict[str, Any], seed: int, stop_reason: str) -> OptimizationResult:
+    X = np.asarray(pop.get("X"), dtype=float)
+    F = np.asarray(pop.get("F"), dtype=float)[:, 0]
+    # Stable sort: after pymoo's survival the population is already sorted by J, so this only
+    # fixes the order of an unsorted initial population (budget of one generation).
+    order = np.argsort(F, kind="stable")
+    X, F = X[order], F[order]
+    extras = {k: v[order] for k, v in _extras(pop).items()}
+    best_terms = {t: float(extras[TERM_PREFIX + t][0]) for t in TERM_NAMES
+                  if TERM_PREFIX + t in extras}
+    best_terms["J"] = float(F[0])
+    best_metrics: dict[str, Any] = {}
+    for k, v in extras.items():
+        if k.startswith(METRIC_PREFIX):
+            name = k[len(METRIC_PREFIX):]
+            best_metrics[name] = bool(v[0]) if name == "diverged" else float(v[0])
+    best_metrics["objective"] = float(F[0])
+    hist = pd.DataFrame(history, columns=list(HISTORY_COLUMNS))
+    return OptimizationResult(
+        best_genes=X[0].copy(), best_J=float(F[0]), best_terms=best_terms,
+        best_metrics=best_metrics, history=hist, final_population_genes=X,
+        final_population_J=F, reference=ref, reference_metrics=ref_metrics,
+        reference_terms={k: float(v) for k, v in ref_terms.items() if k != "diverged"},
+        settings=settings, seed=seed, stop_reason=stop_reason,
+    )

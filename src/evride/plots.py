@@ -1,0 +1,570 @@
+"""Figures of the paper's study (Figures 4, 9–15 and the control surfaces).
+
+One function per figure. Each takes plain data (NumPy arrays, or mappings of column name →
+array such as a :class:`pandas.DataFrame`) and returns a :class:`matplotlib.figure.Figure`;
+nothing here reads files or simulates (that is :mod:`evride.report`'s job), so every figure
+can be redrawn from saved results.
+
+Figures are built with :class:`matplotlib.figure.Figure` directly, never through
+``pyplot``: no global figure registry (nothing to close, no leak across a long study) and
+no GUI backend is ever selected; :meth:`~matplotlib.figure.Figure.savefig` renders with Agg.
+matplotlib is imported inside the functions (STYLE §7) so that ``import evride`` stays light.
+
+Cycle dictionaries keep their insertion order, which becomes the left-to-right panel order.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "CONTROLLER_LABELS",
+    "CYCLE_LABELS",
+    "DPI",
+    "MF_LABELS",
+    "VARIABLE_LABELS",
+    "cycle_label",
+    "plot_actuator_power",
+    "plot_control_surfaces",
+    "plot_cycles_road_inputs",
+    "plot_ev_power",
+    "plot_ga_convergence",
+    "plot_indices_bar",
+    "plot_initial_mfs",
+    "plot_mfs_optimised",
+    "plot_soc",
+    "save_figure",
+]
+
+#: Resolution of the saved PNG files.
+DPI = 150
+#: Display names of the bundled cycles (other names are shown as given).
+CYCLE_LABELS = {"udds": "UDDS", "nedc": "NEDC", "wltc3b": "WLTC class 3b"}
+#: Display names of the study's controllers, in the study's order.
+CONTROLLER_LABELS = {"passive": "Passive", "skyhook": "Skyhook", "non_op": "Fuzzy non-optimised",
+                     "op": "Fuzzy GA-optimised"}
+#: The three fuzzy variables, in gene order (paper §4: p1, p2, o).
+VARIABLE_LABELS = ("Input 1: d (body velocity)", "Input 2: Dd (body acceleration)",
+                   "Output: u (force command)")
+#: The five linguistic sets of every fuzzy variable.
+MF_LABELS = ("NB", "NS", "ZE", "PS", "PB")
+
+_COLORS = {"passive": "0.55", "skyhook": "tab:green", "non_op": "tab:blue", "op": "tab:red"}
+_MF_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple")
+
+
+def cycle_label(name: str) -> str:
+    """Display name of a cycle (``"wltc3b"`` → ``"WLTC class 3b"``)."""
+    return CYCLE_LABELS.get(name, name)
+
+
+def _new_figure(nrows: int, ncols: int, *, width_per_col: float = 4.6,
+                height_per_row: float = 3.0, squeeze: bool = False,
+                **subplot_kw: Any) -> tuple[Figure, np.ndarray]:
+    """A constrained-layout figure with an (nrows, ncols) array of axes."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width_per_col * ncols, height_per_row * nrows), layout="constrained")
+    axs = fig.subplots(nrows, ncols, squeeze=squeeze, **subplot_kw)
+    return fig, np.asarray(axs, dtype=object).reshape(nrows, ncols)
+
+
+def _arr(data: Mapping[str, Any], key: str) -> np.ndarray:
+    """Column ``key`` of a mapping or DataFrame as a float array (named KeyError otherwise)."""
+    try:
+        return np.asarray(data[key], dtype=float)
+    except KeyError:
+        raise KeyError(f"plot data lacks the column {key!r}") from None
+
+
+def save_figure(fig: Figure, path: Any) -> None:
+    """Save ``fig`` as PNG at :data:`DPI` (caller handles atomicity: a staged folder).
+
+    The ``Software`` metadata entry is dropped so that the bytes depend on the data only.
+    """
+    fig.savefig(path, dpi=DPI, format="png", metadata={"Software": None})
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 4
+# --------------------------------------------------------------------------------------------
+def plot_cycles_road_inputs(series: Mapping[str, Mapping[str, Any]]) -> Figure:
+    """Figure 4: speed profiles (top row) and front/rear road inputs (bottom row).
+
+    Parameters
+    ----------
+    series : mapping of cycle name → table
+        Per cycle, columns ``time_s``, ``speed_m_per_s``, ``road_front_m`` and ``road_rear_m``
+        (the left-track wheel inputs; the rear one is the front one delayed by the wheelbase).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 × n_cycles axes.
+    """
+    names = list(series)
+    fig, axs = _new_figure(2, len(names), height_per_row=2.8)
+    for j, name in enumerate(names):
+        d = series[name]
+        t = _arr(d, "time_s")
+        ax = axs[0, j]
+        ax.plot(t, _arr(d, "speed_m_per_s") * 3.6, color="k", lw=0.9)
+        ax.set_title(cycle_label(name))
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("speed (km/h)")
+        ax.grid(alpha=0.3)
+        ax = axs[1, j]
+        ax.plot(t, _arr(d, "road_front_m") * 1e3, lw=0.5, color="tab:blue", label="front")
+        ax.plot(t, _arr(d, "road_rear_m") * 1e3, lw=0.5, color="tab:orange", alpha=0.8,
+                label="rear")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("road input (mm)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small")
+    fig.suptitle("Drive cycles and wheel road inputs")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figures 9 and 11
+# --------------------------------------------------------------------------------------------
+def _plot_mf_set(ax: Axes, x: np.ndarray, mu: np.ndarray, *, style: str = "-",
+                 labels: bool = True, lw: float = 1.4) -> None:
+    for k in range(mu.shape[0]):
+        ax.plot(x, mu[k], style, color=_MF_COLORS[k % len(_MF_COLORS)], lw=lw,
+                label=MF_LABELS[k] if labels and k < len(MF_LABELS) else None)
+    ax.set_xlim(float(x[0]), float(x[-1]))
+    ax.set_ylim(-0.02, 1.05)
+    ax.grid(alpha=0.3)
+
+
+def plot_initial_mfs(x: np.ndarray, mu: np.ndarray) -> Figure:
+    """Figure 9: the initial (non-optimised) membership functions.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Normalised universe of discourse (typically ``linspace(-1, 1, n)``).
+    mu : numpy.ndarray, shape (3, 5, n)
+        Membership degree of the 5 sets of input 1, input 2 and the output at ``x``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        3 axes (one per variable).
+    """
+    x = np.asarray(x, dtype=float)
+    mu = np.asarray(mu, dtype=float)
+    fig, axs = _new_figure(1, 3, width_per_col=4.2, height_per_row=3.0)
+    for v in range(3):
+        ax = axs[0, v]
+        _plot_mf_set(ax, x, mu[v])
+        ax.set_title(VARIABLE_LABELS[v], fontsize="medium")
+        ax.set_xlabel("normalised value")
+        ax.set_ylabel("membership degree")
+    axs[0, 0].legend(loc="center right", fontsize="small", ncols=1)
+    fig.suptitle("Initial fuzzy membership functions")
+    return fig
+
+
+def plot_mfs_optimised(x: np.ndarray, mu_initial: np.ndarray,
+                       mu_optimised: Mapping[str, np.ndarray]) -> Figure:
+    """Figure 11: initial (dashed) versus GA-optimised (solid) membership functions.
+
+    Parameters
+    ----------
+    x : numpy.ndarray, shape (n,)
+        Normalised universe of discourse.
+    mu_initial : numpy.ndarray, shape (3, 5, n)
+        Membership degrees of the non-optimised sets.
+    mu_optimised : mapping of cycle name → numpy.ndarray, shape (3, 5, n)
+        Membership degrees of the sets optimised for each cycle.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        n_cycles × 3 axes (rows: cycles; columns: input 1, input 2, output).
+    """
+    x = np.asarray(x, dtype=float)
+    names = list(mu_optimised)
+    fig, axs = _new_figure(len(names), 3, width_per_col=4.2, height_per_row=2.6)
+    for i, name in enumerate(names):
+        mu_opt = np.asarray(mu_optimised[name], dtype=float)
+        for v in range(3):
+            ax = axs[i, v]
+            _plot_mf_set(ax, x, np.asarray(mu_initial, dtype=float)[v], style="--", labels=False,
+                         lw=1.0)
+            _plot_mf_set(ax, x, mu_opt[v], labels=(i == 0 and v == 0))
+            ax.set_title(f"{cycle_label(name)}: {VARIABLE_LABELS[v]}", fontsize="small")
+            if i == len(names) - 1:
+                ax.set_xlabel("normalised value")
+            if v == 0:
+                ax.set_ylabel("membership")
+    if names:
+        axs[0, 0].legend(loc="center right", fontsize="x-small")
+    fig.suptitle("Membership functions: initial (dashed) and GA-optimised (solid)")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 10
+# --------------------------------------------------------------------------------------------
+def plot_ga_convergence(histories: Mapping[str, Mapping[str, Any]],
+                        final_scores: Mapping[str, np.ndarray],
+                        reference_J: Mapping[str, float] | None = None) -> Figure:
+    """Figure 10: GA convergence (top row) and the final population's scores (bottom row).
+
+    Parameters
+    ----------
+    histories : mapping of cycle name → table
+        Per cycle, columns ``generation``, ``best_J`` and ``mean_J``.
+    final_scores : mapping of cycle name → numpy.ndarray, shape (P,)
+        Objective J of each individual of the final population.
+    reference_J : mapping of cycle name → float, optional
+        J of the non-optimised controller, drawn as a horizontal reference line.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 × n_cycles axes.
+    """
+    names = list(histories)
+    fig, axs = _new_figure(2, len(names), height_per_row=3.0)
+    for j, name in enumerate(names):
+        h = histories[name]
+        g = _arr(h, "generation")
+        ax = axs[0, j]
+        ax.plot(g, _arr(h, "mean_J"), "o-", ms=3, color="tab:blue", label="mean J")
+        ax.plot(g, _arr(h, "best_J"), "s-", ms=3, color="tab:red", label="best J")
+        if reference_J is not None and name in reference_J:
+            ax.axhline(reference_J[name], color="0.4", ls=":", lw=1.0, label="non-optimised J")
+        best = _arr(h, "best_J")
+        top = [float(best[0])] if best.size else []
+        if reference_J is not None and name in reference_J:
+            top.append(float(reference_J[name]))
+        if best.size and np.all(np.isfinite(best)):
+            # the random initial population's mean J is often several times the optimum and
+            # would flatten the curves that matter: scale to the best-J range, the mean enters
+            # from above in the first generations
+            lo, hi = float(best.min()), max(top)
+            span = max(hi - lo, 1e-3 * abs(hi))
+            ax.set_ylim(lo - 0.5 * span, hi + 2.0 * span)
+        ax.ticklabel_format(axis="y", useOffset=False)
+        ax.set_title(cycle_label(name))
+        ax.set_xlabel("generation")
+        ax.set_ylabel("objective J")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+        ax = axs[1, j]
+        scores = np.sort(np.asarray(final_scores.get(name, []), dtype=float))
+        finite = np.isfinite(scores)
+        ax.plot(np.arange(1, scores.size + 1)[finite], scores[finite], "o", ms=4,
+                color="tab:blue", label="final population")
+        if finite.any():
+            ax.axhline(float(scores[finite].min()), color="tab:red", lw=1.2, label="best")
+        ax.ticklabel_format(axis="y", useOffset=False)
+        ax.set_xlabel("individual (sorted)")
+        ax.set_ylabel("objective J")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.suptitle("Genetic-algorithm convergence")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 12
+# --------------------------------------------------------------------------------------------
+def _moving_mean(t: np.ndarray, y: np.ndarray, window_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Block means of ``y`` over ``window_s`` (a readable full-cycle trace of a spiky signal)."""
+    if t.size < 2:
+        return t, y
+    step = float(np.median(np.diff(t)))
+    n = max(1, round(window_s / step)) if step > 0 else 1
+    m = (y.size // n) * n
+    if m == 0:
+        return t, y
+    return t[:m].reshape(-1, n).mean(axis=1), y[:m].reshape(-1, n).mean(axis=1)
+
+
+def _zoom_window(t: np.ndarray, y: np.ndarray, width_s: float) -> tuple[float, float]:
+    """The ``width_s`` window with the largest mean of ``y``.
+
+    A window on the busiest stretch rather than on the single largest sample: the largest
+    sample is often one spike (e.g. where the road input is zeroed at a stop), which says
+    little about the controllers' difference.
+    """
+    if t.size < 2:
+        return (float(t[0]) if t.size else 0.0), (float(t[0]) if t.size else 0.0) + width_s
+    step = float(np.median(np.diff(t)))
+    n = int(min(t.size, max(1, round(width_s / step)))) if step > 0 else t.size
+    c = np.concatenate(([0.0], np.cumsum(np.nan_to_num(y))))
+    k = int(np.argmax(c[n:] - c[:-n]))
+    return float(t[k]), float(t[k]) + width_s
+
+
+def plot_actuator_power(power: Mapping[str, Mapping[str, Mapping[str, Any]]], *,
+                        smoothing_s: float = 1.0, zoom_s: float = 10.0) -> Figure:
+    """Figure 12: actuator power consumed (+) and generated (−), non-optimised vs optimised.
+
+    Parameters
+    ----------
+    power : mapping of cycle name → mapping of controller → table
+        Per cycle, the controllers ``"non_op"`` and ``"op"`` (others are ignored), each with
+        columns ``time_s``, ``consumed_W`` (Σ over corners of max(P_a,i, 0)) and
+        ``generated_W`` (Σ of max(−P_a,i, 0)), mechanical power of Eq. 13.
+    smoothing_s : float
+        Block-mean window of the full-cycle panel (s); the zoom panel shows raw samples.
+    zoom_s : float
+        Width of the zoom panel (s): the window of highest mean non-optimised consumption.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        n_cycles × 2 axes (full cycle, zoom).
+    """
+    names = list(power)
+    fig, axs = _new_figure(len(names), 2, width_per_col=6.5, height_per_row=2.8)
+    styles = {"non_op": dict(color="tab:blue", alpha=0.75, lw=0.8),
+              "op": dict(color="tab:red", alpha=0.75, lw=0.8)}
+    for i, name in enumerate(names):
+        runs = {k: v for k, v in power[name].items() if k in styles}
+        ref = runs.get("non_op", next(iter(runs.values()), None))
+        if ref is None:
+            continue
+        z0, z1 = _zoom_window(_arr(ref, "time_s"), _arr(ref, "consumed_W"), zoom_s)
+        for ctrl, d in runs.items():
+            t = _arr(d, "time_s")
+            cons = _arr(d, "consumed_W")
+            gen = _arr(d, "generated_W")
+            lab = CONTROLLER_LABELS.get(ctrl, ctrl)
+            tm, cm = _moving_mean(t, cons, smoothing_s)
+            _, gm = _moving_mean(t, gen, smoothing_s)
+            axs[i, 0].plot(tm, cm, label=f"{lab}: consumed", **styles[ctrl])
+            axs[i, 0].plot(tm, -gm, ls="--", label=f"{lab}: generated", **styles[ctrl])
+            sel = (t >= z0) & (t <= z1)
+            axs[i, 1].plot(t[sel], cons[sel], **styles[ctrl])
+            axs[i, 1].plot(t[sel], -gen[sel], ls="--", **styles[ctrl])
+        axs[i, 0].axvspan(z0, z1, color="gold", alpha=0.3, lw=0)
+        axs[i, 0].set_title(f"{cycle_label(name)} ({smoothing_s:g} s means)", fontsize="medium")
+        axs[i, 1].set_title(f"{cycle_label(name)}: zoom {z0:.0f}–{z1:.0f} s", fontsize="medium")
+        for ax in axs[i]:
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.set_ylabel("actuator power (W)")
+            ax.grid(alpha=0.3)
+        if i == 0:
+            axs[i, 0].legend(fontsize="x-small", ncols=2, loc="upper left")
+    for ax in axs[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle("Active-suspension power: consumed (+) and generated (−)")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 13
+# --------------------------------------------------------------------------------------------
+def plot_indices_bar(indices: Mapping[str, Mapping[str, Mapping[str, float]]], *,
+                     index_labels: Mapping[str, str] | None = None,
+                     baseline: str = "non_op") -> Figure:
+    """Figure 13: the Table 5 indices of each controller, normalised by the baseline's.
+
+    Parameters
+    ----------
+    indices : mapping of cycle name → mapping of controller → mapping of index → value
+        E.g. ``{"udds": {"non_op": {"ride_index_m_s2": 0.4, ...}, "op": {...}, ...}}``.
+        Controllers are drawn in the order :data:`CONTROLLER_LABELS` lists them.
+    index_labels : mapping of index key → label, optional
+        Tick labels (default: the keys); also fixes the order of the bars.
+    baseline : str
+        Controller whose values normalise every index (drawn at 1).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        1 × n_cycles axes; the optimised controller's bars are labelled with their change in %.
+    """
+    names = list(indices)
+    fig, axs = _new_figure(1, len(names), width_per_col=5.2, height_per_row=3.6)
+    for j, name in enumerate(names):
+        ax = axs[0, j]
+        by_ctrl = indices[name]
+        ctrls = [c for c in CONTROLLER_LABELS if c in by_ctrl] + [
+            c for c in by_ctrl if c not in CONTROLLER_LABELS]
+        base = by_ctrl.get(baseline, {})
+        keys = list(index_labels) if index_labels else list(base or next(iter(by_ctrl.values())))
+        x = np.arange(len(keys))
+        width = 0.8 / max(1, len(ctrls))
+        for k, ctrl in enumerate(ctrls):
+            vals = []
+            for key in keys:
+                b = base.get(key, np.nan)
+                v = by_ctrl[ctrl].get(key, np.nan)
+                vals.append(v / b if b not in (0.0,) and np.isfinite(b) else np.nan)
+            bars = ax.bar(x + (k - (len(ctrls) - 1) / 2) * width, vals, width,
+                          color=_COLORS.get(ctrl), label=CONTROLLER_LABELS.get(ctrl, ctrl))
+            if ctrl == "op":
+                # the optimised controller's changes are often a few %: print them, as bars
+                # from zero cannot show them
+                for bar, v in zip(bars, vals, strict=True):
+                    if np.isfinite(v):
+                        ax.annotate(f"{100 * (v - 1):+.1f}%", (bar.get_x() + bar.get_width() / 2,
+                                    bar.get_height()), xytext=(0, 2), textcoords="offset points",
+                                    ha="center", va="bottom", fontsize="xx-small", rotation=90)
+        ax.axhline(1.0, color="k", lw=0.6)
+        ax.set_xticks(x)
+        ax.set_xticklabels([index_labels[k] if index_labels else k for k in keys],
+                           rotation=35, ha="right", fontsize="small")
+        ax.set_title(cycle_label(name))
+        ax.set_ylabel(f"relative to {CONTROLLER_LABELS.get(baseline, baseline).lower()}")
+        ax.grid(alpha=0.3, axis="y")
+        if j == 0:
+            ax.legend(fontsize="x-small")
+    fig.suptitle("Performance indices (lower is better)")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 14
+# --------------------------------------------------------------------------------------------
+def plot_soc(soc: Mapping[str, Mapping[str, Mapping[str, Any]]], *,
+             baseline: str = "passive") -> Figure:
+    """Figure 14: battery SOC over each cycle, and its difference from a baseline.
+
+    The actuators move SOC by a few hundredths of a percentage point over one cycle, far
+    below the traction's drop, so the bottom row shows SOC − SOC_baseline to make the
+    controllers' effect visible.
+
+    Parameters
+    ----------
+    soc : mapping of cycle name → mapping of controller → table
+        Per cycle and controller, columns ``time_s`` and ``soc`` (fraction).
+    baseline : str
+        Controller subtracted in the bottom row (default the passive car, whose battery
+        supplies traction only); when absent, the first controller.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        2 × n_cycles axes.
+    """
+    names = list(soc)
+    fig, axs = _new_figure(2, len(names), height_per_row=2.9, sharex="col")
+    for j, name in enumerate(names):
+        runs = soc[name]
+        ctrls = [c for c in CONTROLLER_LABELS if c in runs] + [
+            c for c in runs if c not in CONTROLLER_LABELS]
+        base_key = baseline if baseline in runs else ctrls[0]
+        tb, sb = _arr(runs[base_key], "time_s"), _arr(runs[base_key], "soc")
+        for ctrl in ctrls:
+            t, s = _arr(runs[ctrl], "time_s"), _arr(runs[ctrl], "soc")
+            style = dict(color=_COLORS.get(ctrl), lw=1.0,
+                         ls="--" if ctrl == "non_op" else "-",
+                         label=CONTROLLER_LABELS.get(ctrl, ctrl))
+            axs[0, j].plot(t, 100 * s, **style)
+            if ctrl != base_key:
+                axs[1, j].plot(t, 100 * (s - np.interp(t, tb, sb)), **style)
+        axs[0, j].set_title(cycle_label(name))
+        axs[0, j].set_ylabel("SOC (%)")
+        axs[1, j].set_ylabel(f"SOC − SOC {CONTROLLER_LABELS.get(base_key, base_key).lower()}"
+                             " (% points)", fontsize="small")
+        axs[1, j].set_xlabel("time (s)")
+        for ax in axs[:, j]:
+            ax.grid(alpha=0.3)
+        if j == 0:
+            axs[0, j].legend(fontsize="x-small")
+    fig.suptitle("Battery state of charge")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Figure 15
+# --------------------------------------------------------------------------------------------
+def plot_ev_power(power: Mapping[str, Mapping[str, Any]]) -> Figure:
+    """Figure 15: the EV's required (traction) electric power over each cycle.
+
+    Parameters
+    ----------
+    power : mapping of cycle name → table
+        Per cycle, columns ``time_s`` and ``power_W`` (+ drawn from the battery, − regenerated).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        1 × n_cycles axes.
+    """
+    names = list(power)
+    fig, axs = _new_figure(1, len(names), height_per_row=3.0)
+    for j, name in enumerate(names):
+        t, p = _arr(power[name], "time_s"), _arr(power[name], "power_W") / 1e3
+        ax = axs[0, j]
+        ax.plot(t, p, color="k", lw=0.7)
+        ax.fill_between(t, p, 0.0, where=p < 0, color="tab:green", alpha=0.5, lw=0,
+                        label="regeneration")
+        ax.fill_between(t, p, 0.0, where=p > 0, color="tab:red", alpha=0.3, lw=0,
+                        label="traction")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.set_title(f"({chr(ord('a') + j)}) {cycle_label(name)}")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("required electric power (kW)")
+        ax.grid(alpha=0.3)
+        if j == 0:
+            ax.legend(fontsize="small")
+    fig.suptitle("EV required power")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Control surfaces
+# --------------------------------------------------------------------------------------------
+def plot_control_surfaces(grid: np.ndarray, initial: np.ndarray,
+                          optimised: Mapping[str, np.ndarray],
+                          rule_points: Sequence[float] | None = None) -> Figure:
+    """Fuzzy control surfaces u(d, Dd): non-optimised and GA-optimised for each cycle.
+
+    Parameters
+    ----------
+    grid : numpy.ndarray, shape (n,)
+        Normalised input grid (both inputs).
+    initial : numpy.ndarray, shape (n, n)
+        Non-optimised surface, ``initial[i, j] = u(d=grid[i], Dd=grid[j])``.
+    optimised : mapping of cycle name → numpy.ndarray, shape (n, n)
+        Surfaces optimised for each cycle (same layout).
+    rule_points : sequence of float, optional
+        Not drawn when None; otherwise grid lines at these normalised values (e.g. the
+        initial breakpoints) to help compare the panels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        1 + n_cycles surface axes plus one colour-bar axis.
+    """
+    grid = np.asarray(grid, dtype=float)
+    names = list(optimised)
+    panels = [("Non-optimised (all cycles)", np.asarray(initial, dtype=float))] + [
+        (f"GA-optimised: {cycle_label(n)}", np.asarray(optimised[n], dtype=float)) for n in names]
+    fig, axs = _new_figure(1, len(panels), width_per_col=3.6, height_per_row=3.4)
+    levels = np.linspace(-1.0, 1.0, 21)
+    cs = None
+    for j, (title, u) in enumerate(panels):
+        ax = axs[0, j]
+        # contourf(x, y, Z) reads Z[iy, ix]; the surface's rows are d, so d runs up the
+        # vertical axis and Dd along the horizontal one, as in Table 4 (rows d, columns Dd)
+        cs = ax.contourf(grid, grid, u, levels=levels, cmap="RdBu_r", extend="both")
+        if rule_points is not None:
+            for r in rule_points:
+                ax.axhline(r, color="k", lw=0.3, alpha=0.5)
+                ax.axvline(r, color="k", lw=0.3, alpha=0.5)
+        ax.set_title(title, fontsize="medium")
+        ax.set_xlabel("input 2: Dd (normalised)")
+        ax.set_ylabel("input 1: d (normalised)" if j == 0 else "")
+        ax.set_aspect("equal")
+    if cs is not None:
+        fig.colorbar(cs, ax=list(axs[0]), shrink=0.85, label="output u")
+    fig.suptitle("Fuzzy control surfaces u(d, Dd)")
+    return fig

@@ -1,0 +1,520 @@
+"""Table 5 and the figures of a study, rebuilt from its saved results (no simulation).
+
+A results folder written by :func:`evride.study.run_study` holds::
+
+    summary.json                    metrics of every run, genes, settings, versions, wall times
+    <cycle>/ga_history.csv          GA convergence (generation, best_J, mean_J, ...)
+    <cycle>/ga_population.csv       final population: 15 genes and J per individual
+    <cycle>/traction_power.parquet  required EV (inverter DC) power per cycle interval
+    <cycle>/runs/<ctrl>_ride.parquet, <ctrl>_energy.parquet   time series of the final runs
+    <cycle>/ga/                     the optimiser's checkpoints and saved result
+
+and, written by this module from the files above, ``table5.csv``, ``table5.md`` and
+``figures/*.png``. :func:`run_study <evride.study.run_study>` produces those outputs through
+:func:`write_outputs` too, so ``evride report DIR`` redraws exactly what the study drew
+(one code path; the Markdown is byte-identical).
+
+The paper's Table 5 is carried verbatim in :data:`PAPER_TABLE5` as the comparison column only.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import DataError
+from .io import staged_dir
+
+__all__ = [
+    "CONTROLLERS",
+    "FIGURE_FILES",
+    "PAPER_TABLE5",
+    "SUMMARY_FORMAT",
+    "SUMMARY_FORMAT_VERSION",
+    "TABLE5_COLUMNS",
+    "TABLE5_ROWS",
+    "Table5Row",
+    "load_summary",
+    "table5_frame",
+    "table5_markdown",
+    "write_outputs",
+    "write_report",
+]
+
+SUMMARY_FORMAT = "evride-study"
+SUMMARY_FORMAT_VERSION = 1
+
+#: The four controllers of the study, in table order: key → column title.
+CONTROLLERS = {"passive": "Passive", "skyhook": "Skyhook", "non_op": "Non-OP", "op": "OP"}
+
+#: Figure file names (under ``figures/``), in the order they are drawn.
+FIGURE_FILES = (
+    "fig04_cycles_road_inputs.png",
+    "fig09_initial_mfs.png",
+    "fig10_ga_convergence.png",
+    "fig11_mfs_optimised.png",
+    "fig12_actuator_power.png",
+    "fig13_indices_bar.png",
+    "fig14_soc.png",
+    "fig15_ev_power.png",
+    "fig_control_surfaces.png",
+)
+
+CORNERS = ("FL", "FR", "RL", "RR")
+
+
+@dataclass(frozen=True)
+class Table5Row:
+    """One row of the reproduced Table 5.
+
+    Attributes
+    ----------
+    key : str
+        Row identifier in ``table5.csv`` (column ``row``).
+    label : str
+        Row title (the paper's wording where the paper has the row).
+    unit : str
+        Unit shown in ``table5.csv`` (column ``unit``).
+    metric : str
+        Metric key of the runs (``summary["results"][c]["runs"][ctrl]["metrics"]``), or
+        ``"J"`` (objective of each run; the OP column is the GA's best) or ``"mean_J"``
+        (final population mean, OP only).
+    fmt : str
+        Format spec of the Markdown table.
+    scale : float
+        Factor from the metric's unit to the table's.
+    """
+
+    key: str
+    label: str
+    unit: str
+    metric: str
+    fmt: str
+    scale: float = 1.0
+
+
+#: Rows of Table 5 (paper order), then the energy rows evride adds.
+TABLE5_ROWS: tuple[Table5Row, ...] = (
+    Table5Row("ride_index", "Comfort ride: RI", "m/s2", "ride_index_m_s2", ".5g"),
+    Table5Row("travel_front", "Front change: max front travel", "mm", "max_travel_front_mm", ".1f"),
+    Table5Row("travel_rear", "Rear change: max rear travel", "mm", "max_travel_rear_mm", ".1f"),
+    Table5Row("q_loss", "Q_BA: capacity loss", "%", "q_loss_pct", ".4g"),
+    Table5Row("best_J", "Best J (GA best; other columns: J of the run)", "-", "J", ".5f"),
+    Table5Row("mean_J", "Mean J (final GA population)", "-", "mean_J", ".5f"),
+    Table5Row("power_consumed", "Avg of power consumption", "W", "avg_power_consumed_w", ".1f"),
+    Table5Row("power_regenerated", "Avg of power regeneration", "W", "avg_power_regenerated_w",
+              ".1f"),
+    Table5Row("net_energy", "Net battery energy", "kWh", "net_battery_energy_kwh", ".4f"),
+    Table5Row("wh_per_km", "Battery energy per distance", "Wh/km", "wh_per_km", ".2f"),
+    Table5Row("soc_end", "SOC at the end of the cycle", "%", "soc_end", ".3f", 100.0),
+)
+
+#: The paper's Table 5, verbatim (strings as printed; "-" = not given), as (Non_OP, OP).
+#: Source: the seed paper, Table 5 "Quantitative Comparison of Non-Optimized and GA-Optimized
+#: Active Suspension Performance under Different Driving Cycles" (and §5 text, which repeats
+#: the NEDC, UDDS and WLTP values). The paper's "WLTP_Class3" is compared with evride's
+#: bundled WLTC class 3b. The paper does not state the unit of Q_BA.
+PAPER_TABLE5: dict[str, dict[str, tuple[str, str]]] = {
+    "nedc": {
+        "ride_index": ("0.06117", "0.0518"), "travel_front": ("84.0", "33.5"),
+        "travel_rear": ("77.4", "32.3"), "q_loss": ("0.0114", "0.0110"),
+        "best_J": ("-", "2.33852"), "mean_J": ("-", "2.33854"),
+        "power_consumed": ("251", "175.8"), "power_regenerated": ("197", "138.7"),
+    },
+    "udds": {
+        "ride_index": ("0.03709", "0.03628"), "travel_front": ("79.6", "77.2"),
+        "travel_rear": ("68.9", "67.5"), "q_loss": ("0.0116", "0.0110"),
+        "best_J": ("-", "2.64913"), "mean_J": ("-", "2.64914"),
+        "power_consumed": ("261.9", "264.7"), "power_regenerated": ("205.1", "206.5"),
+    },
+    "wltc3b": {
+        "ride_index": ("0.03733", "0.03645"), "travel_front": ("85.8", "82.6"),
+        "travel_rear": ("79.3", "67.4"), "q_loss": ("0.0131", "0.0125"),
+        "best_J": ("-", "2.71036"), "mean_J": ("-", "2.71036"),
+        "power_consumed": ("320.1", "321.7"), "power_regenerated": ("250.1", "255.23"),
+    },
+}
+
+#: Columns of ``table5.csv``.
+TABLE5_COLUMNS = ("cycle", "row", "quantity", "unit", *CONTROLLERS, "change_pct",
+                  "paper_non_op", "paper_op", "paper_change_pct")
+
+#: Indices of Figure 13 (metric key → tick label).
+_BAR_INDICES = {
+    "ride_index_m_s2": "RI", "max_travel_front_mm": "front travel",
+    "max_travel_rear_mm": "rear travel", "q_loss_pct": "Q_loss",
+    "avg_power_consumed_w": "P consumed", "avg_power_regenerated_w": "P regenerated",
+}
+
+
+# --------------------------------------------------------------------------------------------
+# summary.json
+# --------------------------------------------------------------------------------------------
+def load_summary(results_dir: str | Path) -> dict[str, Any]:
+    """Read and check ``summary.json`` of a results folder.
+
+    Raises
+    ------
+    DataError
+        If the folder or the file is missing, the file is not JSON, or it is not an evride
+        study summary of a supported format version.
+    """
+    d = Path(results_dir)
+    if not d.is_dir():
+        raise DataError(f"results folder {str(d)!r} does not exist or is not a folder")
+    f = d / "summary.json"
+    try:
+        summary = json.loads(f.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DataError(f"{str(d)!r} has no summary.json; is it the --out folder of "
+                        "'evride reproduce'?") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataError(f"{str(f)!r} is not valid JSON: {exc}") from None
+    if not isinstance(summary, dict) or summary.get("format") != SUMMARY_FORMAT:
+        raise DataError(f"{str(f)!r} is not an evride study summary (format "
+                        f"{SUMMARY_FORMAT!r} expected)")
+    if summary.get("format_version") != SUMMARY_FORMAT_VERSION:
+        raise DataError(f"{str(f)!r} has format_version {summary.get('format_version')!r}; "
+                        f"this evride reads version {SUMMARY_FORMAT_VERSION}")
+    for key in ("cycles", "results", "seed", "settings"):
+        if key not in summary:
+            raise DataError(f"{str(f)!r} lacks the key {key!r}")
+    missing = [c for c in summary["cycles"] if c not in summary["results"]]
+    if missing:
+        raise DataError(f"{str(f)!r} has no results for cycle(s) {missing}")
+    return summary
+
+
+# --------------------------------------------------------------------------------------------
+# Table 5
+# --------------------------------------------------------------------------------------------
+def _paper_float(text: str | None) -> float:
+    return float("nan") if text in (None, "-") else float(text)
+
+
+def _change_pct(new: float, old: float) -> float:
+    if not (math.isfinite(new) and math.isfinite(old)) or old == 0:
+        return float("nan")
+    return 100.0 * (new - old) / abs(old)
+
+
+def _row_values(row: Table5Row, res: Mapping[str, Any]) -> dict[str, float]:
+    """Our value of ``row`` for each controller of one cycle's results (NaN where undefined)."""
+    runs = res["runs"]
+    out: dict[str, float] = {}
+    for ctrl in CONTROLLERS:
+        run = runs.get(ctrl)
+        v = float("nan")
+        if run is not None:
+            if row.metric == "J":
+                v = float(res["ga"]["best_J"]) if ctrl == "op" else float(run["objective"]["J"])
+            elif row.metric == "mean_J":
+                v = float(res["ga"]["mean_J"]) if ctrl == "op" else float("nan")
+            else:
+                val = run["metrics"].get(row.metric)
+                v = float("nan") if val is None else float(val) * row.scale
+        out[ctrl] = v
+    return out
+
+
+def table5_frame(summary: Mapping[str, Any]) -> Any:
+    """Table 5 of a study as a tidy :class:`pandas.DataFrame` (the content of ``table5.csv``).
+
+    One row per (cycle, quantity); columns :data:`TABLE5_COLUMNS`: our value for the passive,
+    skyhook, non-optimised and GA-optimised controllers, the OP-vs-Non-OP change in %, and the
+    paper's published Non-OP/OP values and their change (NaN where the paper has none).
+    """
+    import pandas as pd
+
+    records = []
+    for cyc in summary["cycles"]:
+        res = summary["results"][cyc]
+        paper = PAPER_TABLE5.get(cyc, {})
+        for row in TABLE5_ROWS:
+            vals = _row_values(row, res)
+            p_non, p_op = (_paper_float(s) for s in paper.get(row.key, (None, None)))
+            change = (float("nan") if row.metric == "mean_J"
+                      else _change_pct(vals["op"], vals["non_op"]))
+            records.append({
+                "cycle": cyc, "row": row.key, "quantity": row.label, "unit": row.unit, **vals,
+                "change_pct": change, "paper_non_op": p_non, "paper_op": p_op,
+                "paper_change_pct": _change_pct(p_op, p_non),
+            })
+    return pd.DataFrame.from_records(records, columns=list(TABLE5_COLUMNS))
+
+
+def _fmt(v: float, spec: str) -> str:
+    return "–" if not math.isfinite(v) else format(v, spec)
+
+
+def _fmt_pct(v: float) -> str:
+    return "–" if not math.isfinite(v) else f"{v:+.2f} %"
+
+
+def table5_markdown(summary: Mapping[str, Any]) -> str:
+    """Table 5 of a study as Markdown: one table per cycle, with the paper's values beside.
+
+    The text depends on ``summary`` only (no dates, no wall times), so the study and
+    ``evride report`` produce byte-identical files.
+    """
+    from .plots import cycle_label
+
+    settings = summary.get("settings", {})
+    ga = settings.get("ga", {})
+    road = settings.get("params", {}).get("road", {})
+    lines = [
+        "# Table 5 reproduced: non-optimised vs GA-optimised fuzzy active suspension",
+        "",
+        f"evride {summary.get('evride_version', '?')}, seed {summary['seed']}, "
+        f"GA population {ga.get('population', '?')} x up to {ga.get('generations', '?')} "
+        f"generations{' (quick)' if summary.get('quick') else ''}, ISO 8608 class "
+        f"{road.get('iso_class', '?')} road (one road per cycle, shared by all controllers).",
+        "",
+        "Columns: passive car, skyhook (Eq. 9), fuzzy with the initial membership functions "
+        "(Non-OP) and GA-optimised (OP); change = (OP - Non-OP)/Non-OP. 'Paper' columns: the seed "
+        "paper's Table 5 as published (its WLTP_Class3 beside our WLTC class 3b).",
+        "",
+    ]
+    for cyc in summary["cycles"]:
+        res = summary["results"][cyc]
+        info = res.get("cycle", {})
+        ga_res = res["ga"]
+        head = f"## {cycle_label(cyc)}"
+        if "duration_s" in info and "distance_km" in info:
+            head += f" ({info['duration_s']:.0f} s, {info['distance_km']:.2f} km)"
+        lines += [head, "",
+                  "| Quantity | Unit | Passive | Skyhook | Non-OP | OP | Change | "
+                  "Paper Non-OP | Paper OP | Paper change |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        paper = PAPER_TABLE5.get(cyc, {})
+        for row in TABLE5_ROWS:
+            vals = _row_values(row, res)
+            p_non, p_op = paper.get(row.key, ("", ""))
+            change = (float("nan") if row.metric == "mean_J"
+                      else _change_pct(vals["op"], vals["non_op"]))
+            p_change = _change_pct(_paper_float(p_op or None), _paper_float(p_non or None))
+            cells = [row.label, row.unit, *(_fmt(vals[c], row.fmt) for c in CONTROLLERS),
+                     _fmt_pct(change), p_non or "", p_op or "",
+                     _fmt_pct(p_change) if p_non else ""]
+            lines.append("| " + " | ".join(cells) + " |")
+        lines += ["",
+                  f"GA: {ga_res.get('n_generations', '?')} generations, "
+                  f"{ga_res.get('n_evals', '?')} evaluations; J(Non-OP) = "
+                  f"{_fmt(float(res['runs']['non_op']['objective']['J']), '.5f')}, "
+                  f"best J = {_fmt(float(ga_res['best_J']), '.5f')}.", ""]
+    lines += [
+        "Notes",
+        "",
+        "- J is Eq. 16 with the Non-OP controller's RI, travels and Q_loss as normalisers "
+        "(DESIGN §4), so J(Non-OP) = 4 + (1 - SOC_end)/SOC_init with unit weights; the paper's "
+        "normalisers are not published, its absolute J values are not comparable with ours "
+        "(see evride.objective).",
+        "- Q_BA is the capacity loss of one cycle in %, Eq. 4; the paper does not state its unit.",
+        "- Actuator powers are mechanical (Eq. 13) cycle averages of the consumed and regenerated "
+        "parts summed over the four corners.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------------------------
+# Figures
+# --------------------------------------------------------------------------------------------
+def _read_parquet(results_dir: Path, rel: str, columns: Sequence[str] | None = None) -> Any:
+    import pandas as pd
+
+    p = results_dir / rel
+    if not p.is_file():
+        raise DataError(f"results file {str(p)!r} is missing (listed in summary.json)")
+    try:
+        return pd.read_parquet(p, columns=None if columns is None else list(columns))
+    except (OSError, ValueError, KeyError) as exc:
+        raise DataError(f"cannot read {str(p)!r}: {exc}") from None
+
+
+def _read_csv(results_dir: Path, rel: str) -> Any:
+    import pandas as pd
+
+    p = results_dir / rel
+    if not p.is_file():
+        raise DataError(f"results file {str(p)!r} is missing (listed in summary.json)")
+    try:
+        return pd.read_csv(p)
+    except (OSError, ValueError) as exc:
+        raise DataError(f"cannot read {str(p)!r}: {exc}") from None
+
+
+def _membership(bp: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(3, 5, n) membership degrees at ``x`` of breakpoints ``bp`` (3, 5), by evride.control."""
+    from .control import fuzzy
+
+    bp = np.asarray(bp, dtype=float)
+    # memberships() returns x.shape + (5,); the plots want (set, x)
+    return np.stack([np.asarray(fuzzy.memberships(x, bp[v]), dtype=float).T for v in range(3)])
+
+
+def _surface(bp: np.ndarray, n: int) -> np.ndarray:
+    from .control import fuzzy
+
+    return np.asarray(fuzzy.control_surfaces(np.asarray(bp, dtype=float)[None], n)[0], dtype=float)
+
+
+def _power_split(ride: Any) -> dict[str, np.ndarray]:
+    """Consumed and generated actuator power per sample (architecture.md: Σ_i max(±P_a,i, 0))."""
+    p = np.stack([np.asarray(ride[f"power_mech_{c}_W"], dtype=float) for c in CORNERS], axis=-1)
+    return {"time_s": np.asarray(ride["time_s"], dtype=float),
+            "consumed_W": np.maximum(p, 0.0).sum(axis=-1),
+            "generated_W": np.maximum(-p, 0.0).sum(axis=-1)}
+
+
+def _figure_builders(results_dir: Path, summary: Mapping[str, Any]
+                     ) -> list[tuple[str, Callable[[], Any]]]:
+    """(file name, function drawing it) for every figure, reading files lazily."""
+    from . import plots
+
+    cycles = list(summary["cycles"])
+    res = summary["results"]
+
+    def files(c: str, kind: str, ctrl: str) -> str:
+        return res[c]["files"][kind][ctrl]
+
+    x = np.linspace(-1.0, 1.0, 401)
+    default_bp = np.asarray(res[cycles[0]]["ga"]["default_breakpoints"], dtype=float)
+    n_surface = int(summary["settings"].get("params", {}).get("control", {})
+                    .get("fuzzy_surface_points", 101))
+
+    def fig04() -> Any:
+        cols = ["time_s", "speed_m_per_s", "road_FL_m", "road_RL_m"]
+        data = {}
+        for c in cycles:
+            df = _read_parquet(results_dir, files(c, "ride", "passive"), cols)
+            data[c] = {"time_s": df["time_s"], "speed_m_per_s": df["speed_m_per_s"],
+                       "road_front_m": df["road_FL_m"], "road_rear_m": df["road_RL_m"]}
+        return plots.plot_cycles_road_inputs(data)
+
+    def fig09() -> Any:
+        return plots.plot_initial_mfs(x, _membership(default_bp, x))
+
+    def fig10() -> Any:
+        hist = {c: _read_csv(results_dir, res[c]["files"]["ga_history"]) for c in cycles}
+        final = {c: np.asarray(res[c]["ga"]["final_population_J"], dtype=float) for c in cycles}
+        ref = {c: float(res[c]["runs"]["non_op"]["objective"]["J"]) for c in cycles}
+        return plots.plot_ga_convergence(hist, final, reference_J=ref)
+
+    def fig11() -> Any:
+        opt = {c: _membership(np.asarray(res[c]["ga"]["best_breakpoints"]), x) for c in cycles}
+        return plots.plot_mfs_optimised(x, _membership(default_bp, x), opt)
+
+    def fig12() -> Any:
+        cols = ["time_s", *(f"power_mech_{k}_W" for k in CORNERS)]
+        data = {c: {ctrl: _power_split(_read_parquet(results_dir, files(c, "ride", ctrl), cols))
+                    for ctrl in ("non_op", "op")} for c in cycles}
+        return plots.plot_actuator_power(data)
+
+    def fig13() -> Any:
+        data = {c: {ctrl: {k: float(run["metrics"][k]) for k in _BAR_INDICES}
+                    for ctrl, run in res[c]["runs"].items()} for c in cycles}
+        return plots.plot_indices_bar(data, index_labels=_BAR_INDICES)
+
+    def fig14() -> Any:
+        data = {c: {ctrl: _read_parquet(results_dir, files(c, "energy", ctrl), ["time_s", "soc"])
+                    for ctrl in CONTROLLERS if ctrl in res[c]["files"]["energy"]}
+                for c in cycles}
+        return plots.plot_soc(data)
+
+    def fig15() -> Any:
+        data = {c: _read_parquet(results_dir, res[c]["files"]["traction_power"],
+                                 ["time_s", "power_W"]) for c in cycles}
+        return plots.plot_ev_power(data)
+
+    def surfaces() -> Any:
+        grid = np.linspace(-1.0, 1.0, n_surface)
+        opt = {c: _surface(np.asarray(res[c]["ga"]["best_breakpoints"]), n_surface)
+               for c in cycles}
+        return plots.plot_control_surfaces(grid, _surface(default_bp, n_surface), opt,
+                                           rule_points=default_bp[0])
+
+    builders = [fig04, fig09, fig10, fig11, fig12, fig13, fig14, fig15, surfaces]
+    return list(zip(FIGURE_FILES, builders, strict=True))
+
+
+# --------------------------------------------------------------------------------------------
+# Writing
+# --------------------------------------------------------------------------------------------
+def write_outputs(results_dir: str | Path, dest_dir: str | Path | None = None, *,
+                  figures: bool = True) -> list[Path]:
+    """Write ``table5.csv``, ``table5.md`` and ``figures/*.png`` from a results folder.
+
+    Parameters
+    ----------
+    results_dir : path
+        Folder with ``summary.json`` and the files it lists.
+    dest_dir : path, optional
+        Where to write (default ``results_dir``). The caller makes it atomic: the study
+        writes into its staging folder, :func:`write_report` into a staged copy.
+    figures : bool
+        Also draw the figures (the tables alone take milliseconds).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, relative to ``dest_dir``.
+
+    Raises
+    ------
+    DataError
+        If ``summary.json`` or a file it lists is missing or malformed.
+    """
+    src = Path(results_dir)
+    dst = Path(dest_dir) if dest_dir is not None else src
+    summary = load_summary(src)
+    written: list[Path] = []
+    dst.mkdir(parents=True, exist_ok=True)
+    table5_frame(summary).to_csv(dst / "table5.csv", index=False, float_format="%.10g")
+    (dst / "table5.md").write_text(table5_markdown(summary), encoding="utf-8")
+    written += [Path("table5.csv"), Path("table5.md")]
+    if figures:
+        from .plots import save_figure
+
+        (dst / "figures").mkdir(exist_ok=True)
+        try:
+            builders = _figure_builders(src, summary)
+        except KeyError as exc:
+            raise DataError(f"summary.json of {str(src)!r} lacks {exc}") from None
+        for name, build in builders:
+            try:
+                fig = build()
+            except KeyError as exc:
+                raise DataError(f"cannot draw {name} from {str(src)!r}: missing {exc}") from None
+            save_figure(fig, dst / "figures" / name)
+            written.append(Path("figures") / name)
+    return written
+
+
+def write_report(results_dir: str | Path, *, figures: bool = True) -> list[Path]:
+    """Rebuild ``table5.*`` and the figures of a results folder in place, atomically.
+
+    Nothing is simulated: everything comes from ``summary.json``, the GA histories and the saved
+    time series. The new files are staged and moved over the old ones only when all of them
+    are written, so a failure leaves the folder as it was.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, relative to ``results_dir``.
+
+    Raises
+    ------
+    DataError
+        If the folder, ``summary.json`` or a file it lists is missing or malformed.
+    """
+    src = Path(results_dir)
+    load_summary(src)  # fail before staging anything
+    with staged_dir(src) as stage:
+        return write_outputs(src, stage, figures=figures)

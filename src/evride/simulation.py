@@ -1,0 +1,309 @@
+"""One coupled run: a controller on a cycle and road, with its ride and energy time series.
+
+.. code-block:: python
+
+    sim = Simulation(params, cycles.load("udds"), controller="fuzzy", seed=1)
+    res = sim.run()
+    res.metrics["ride_index_m_s2"], res.metrics["q_loss_pct"]
+    res.to_dataframe("energy")
+    res.plot(["soc"])
+    res.save("run.parquet")      # + run_energy.parquet
+
+The chain is the optimiser's (DESIGN §1): the suspension closed loop at the simulation step,
+its mean actuator electric power per 1 s cycle interval added to the traction power, the RINT
+battery and the capacity fade. A single run also records time series: the ride signals
+decimated to ``params.simulation.output_dt_s``, and the energy signals per cycle interval (1 Hz).
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .control.base import FUZZY, ControllerBatch
+from .cycles import DriveCycle
+from .errors import ParameterError
+from .params import Parameters
+
+__all__ = ["SAVE_FORMATS", "Result", "Simulation"]
+
+#: file extensions understood by :meth:`Result.save`
+SAVE_FORMATS = (".csv", ".parquet", ".json")
+
+
+def _versions() -> dict[str, str]:
+    import numba
+    import scipy
+
+    from . import __version__
+
+    return {"evride": __version__, "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "python": platform.python_version()}
+
+
+@dataclass(eq=False)
+class Result:
+    """Outcome of :meth:`Simulation.run`.
+
+    Attributes
+    ----------
+    ride : dict of str to numpy.ndarray
+        Ride time series at ``output_dt_s``: ``time_s`` and the kernel's named signals
+        (body accelerations, travel, forces, actuator power, ...).
+    energy : dict of str to numpy.ndarray
+        Energy time series per cycle interval (1 Hz for the bundled cycles): ``time_s``
+        (interval start), traction DC power ``power_electric_W``, ``actuator_electric_power_W``,
+        ``aux_power_W``, ``battery_power_W`` (terminal, all loads), ``battery_current_A``,
+        ``battery_voltage_V``, ``soc_start``/``soc`` (SOC at the interval start/end), and the
+        powertrain columns of :meth:`evride.powertrain.DriveResult.to_dataframe`.
+    metrics : dict of str to float
+        DESIGN §6 keys plus the extra ride and powertrain keys and ``diverged``.
+    params : Parameters
+        Parameters of the run.
+    seed : int
+        Road seed.
+    controller : str
+        ``"fuzzy"``, ``"skyhook"``, ``"passive"``, ...
+    genes : numpy.ndarray or None
+        Fuzzy genes (15,) of the run, else None.
+    cycle_name : str
+        Name of the drive cycle.
+    actuators_powered : bool
+        Whether the actuator electric power was fed to the battery.
+    versions : dict of str to str
+        Package versions (evride, numpy, scipy, numba, python).
+    """
+
+    ride: dict[str, np.ndarray]
+    energy: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    params: Parameters
+    seed: int
+    controller: str
+    genes: np.ndarray | None
+    cycle_name: str
+    actuators_powered: bool = True
+    versions: dict[str, str] = field(default_factory=_versions)
+
+    @property
+    def version(self) -> str:
+        """evride version that produced the result."""
+        return self.versions["evride"]
+
+    def to_dataframe(self, kind: str = "ride") -> Any:
+        """Time series as a :class:`pandas.DataFrame`.
+
+        Parameters
+        ----------
+        kind : {"ride", "energy"}
+            Ride signals at the output rate, or energy signals per cycle interval.
+        """
+        import pandas as pd
+
+        if kind == "ride":
+            return pd.DataFrame(self.ride)
+        if kind == "energy":
+            return pd.DataFrame(self.energy)
+        raise ParameterError(f"to_dataframe: kind={kind!r} unknown; allowed 'ride', 'energy'")
+
+    def metadata(self) -> dict[str, Any]:
+        """Everything but the time series: controller, genes, seed, cycle, params, versions."""
+        return {
+            "controller": self.controller,
+            "genes": None if self.genes is None else np.asarray(self.genes).tolist(),
+            "seed": self.seed,
+            "cycle": self.cycle_name,
+            "actuators_powered": self.actuators_powered,
+            "versions": dict(self.versions),
+            "params": self.params.to_dict(),
+        }
+
+    def save(self, path: str | os.PathLike[str]) -> list[Path]:
+        """Write the result; the format follows the extension.
+
+        * ``.json``: metrics and metadata (parameters, seed, controller, genes, versions).
+        * ``.csv`` / ``.parquet``: the ride series into ``path`` and the energy series into the
+          sibling ``<stem>_energy.<ext>`` (two tables because the two series have different
+          rates). Save a ``.json`` as well to keep the metrics and parameters.
+
+        Each file is written atomically. Returns the paths written.
+
+        Raises
+        ------
+        ParameterError
+            For an extension other than ``.csv``, ``.parquet`` or ``.json``.
+        """
+        from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
+
+        p = Path(path)
+        ext = p.suffix.lower()
+        if ext not in SAVE_FORMATS:
+            raise ParameterError(
+                f"Result.save: extension {p.suffix!r} of {str(p)!r} not supported; allowed "
+                f"{', '.join(SAVE_FORMATS)}"
+            )
+        if ext == ".json":
+            atomic_write_json(p, {"metrics": self.metrics, "metadata": self.metadata()})
+            return [p]
+        energy_path = p.with_name(f"{p.stem}_energy{p.suffix}")
+        written = []
+        for target, kind in ((p, "ride"), (energy_path, "energy")):
+            df = self.to_dataframe(kind)
+            if ext == ".csv":
+                atomic_write_text(target, df.to_csv(index=False))
+            else:
+                import io
+
+                buf = io.BytesIO()
+                df.to_parquet(buf, index=False)
+                atomic_write_bytes(target, buf.getvalue())
+            written.append(target)
+        return written
+
+    def plot(self, signals: str | list[str], ax: Any = None) -> Any:
+        """Plot named signals against time (ride or energy series, whichever has the name).
+
+        Parameters
+        ----------
+        signals : str or list of str
+            Signal names, e.g. ``"a_body_z_m_s2"`` or ``["soc"]``.
+        ax : matplotlib.axes.Axes, optional
+            Axes to draw on; a new figure is made otherwise.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        import matplotlib.pyplot as plt
+
+        names = [signals] if isinstance(signals, str) else list(signals)
+        if not names:
+            raise ParameterError("plot: give at least one signal name")
+        if ax is None:
+            _, ax = plt.subplots()
+        for name in names:
+            if name in self.ride and name != "time_s":
+                t, y = self.ride["time_s"], self.ride[name]
+            elif name in self.energy and name != "time_s":
+                t, y = self.energy["time_s"], self.energy[name]
+            else:
+                avail = sorted((set(self.ride) | set(self.energy)) - {"time_s"})
+                raise ParameterError(f"plot: unknown signal {name!r}; available: {avail}")
+            ax.plot(t, y, label=name)
+        ax.set_xlabel("time (s)")
+        ax.legend()
+        return ax
+
+
+class Simulation:
+    """A controller on a cycle and road, coupled to the battery.
+
+    Parameters
+    ----------
+    params : Parameters
+        Full parameter set.
+    cycle : DriveCycle
+        Drive cycle.
+    controller : str or ControllerBatch
+        ``"fuzzy"`` (default; with ``genes``), another name known to
+        :func:`evride.suspension.controller_from_name` (``"passive"``, ``"skyhook"``, ...), or a
+        ready :class:`~evride.control.ControllerBatch` of one controller.
+    genes : array_like, shape (15,), optional
+        Fuzzy genes; default the non-optimised membership functions of ``params.control``.
+    seed : int
+        Seed of the ISO 8608 road (ignored with ``profile``).
+    profile : RoadProfile, optional
+        A given road profile.
+    actuators_powered : bool
+        If False the mechanics are unchanged but the actuators' electric power is not drawn
+        from the battery (the bookkeeping check: the battery energy difference to a powered run
+        is the actuator electric energy).
+    """
+
+    def __init__(self, params: Parameters, cycle: DriveCycle, *,
+                 controller: str | ControllerBatch = "fuzzy", genes: Any = None, seed: int = 1,
+                 profile: Any = None, actuators_powered: bool = True) -> None:
+        if not isinstance(params, Parameters):
+            raise ParameterError(f"Simulation: params must be Parameters, got {type(params)}")
+        if not isinstance(cycle, DriveCycle):
+            raise ParameterError(f"Simulation: cycle must be a DriveCycle, got {type(cycle)}")
+        if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+            raise ParameterError(f"Simulation: seed={seed!r} must be an integer >= 0")
+        is_fuzzy = (isinstance(controller, str) and controller.strip().lower() == "fuzzy") or (
+            isinstance(controller, ControllerBatch) and controller.kind == FUZZY)
+        if genes is not None and not (isinstance(controller, str) and is_fuzzy):
+            raise ParameterError(f"Simulation: genes are only used with controller='fuzzy', "
+                                 f"not {controller!r}")
+        if isinstance(controller, ControllerBatch) and controller.size != 1:
+            raise ParameterError(
+                f"Simulation: a ControllerBatch of size {controller.size} was given; a single run "
+                "needs exactly one controller (use StudyEvaluator for populations)"
+            )
+        self.params = params
+        self.cycle = cycle
+        self.controller = controller
+        self.genes = None if genes is None else np.asarray(genes, dtype=float)
+        self.seed = int(seed)
+        self.profile = profile
+        self.actuators_powered = bool(actuators_powered)
+
+    def controller_batch(self) -> ControllerBatch:
+        """The controller as a batch of one."""
+        if isinstance(self.controller, ControllerBatch):
+            return self.controller
+        name = str(self.controller).strip().lower()
+        if name == "fuzzy":
+            from .control.fuzzy import default_genes, fuzzy_batch
+
+            g = default_genes(self.params.control) if self.genes is None else self.genes
+            return fuzzy_batch(np.atleast_2d(g), self.params.control)
+        from .suspension import controller_from_name
+
+        return controller_from_name(name, self.params, size=1)
+
+    def run(self) -> Result:
+        """Simulate; returns a :class:`Result` with ride and energy series and metrics."""
+        from .optimize.evaluator import coupled_battery, ride_metrics_dict
+        from .powertrain import traction_power
+        from .suspension import prepare_ride, run_ride_single
+
+        batch = self.controller_batch()
+        setup = prepare_ride(self.cycle, self.params, seed=self.seed, profile=self.profile)
+        series = run_ride_single(setup, batch, output_dt_s=self.params.simulation.output_dt_s)
+        ride_m = series.metrics
+        act = np.atleast_2d(np.asarray(_get(ride_m, "actuator_electric_power_interval_W"),
+                                       dtype=float))
+        traction = traction_power(self.cycle, self.params)
+        drive, energy_m = coupled_battery(traction, act if self.actuators_powered else None,
+                                          self.params, self.cycle)
+        metrics: dict[str, Any] = {}
+        for k, v in {**energy_m, **ride_metrics_dict(ride_m)}.items():
+            x = np.atleast_1d(v)[0].item()
+            metrics[k] = bool(x) if k == "diverged" else float(x)
+        metrics.setdefault("diverged", False)
+
+        edf = drive.to_dataframe(0)
+        energy = {c: edf[c].to_numpy() for c in edf.columns}
+        energy["actuator_electric_power_W"] = act[0].copy()
+        energy["aux_power_W"] = np.full(act.shape[1], self.params.vehicle.aux_power_W)
+        ride = {"time_s": np.asarray(series.time_s, dtype=float)}
+        ride.update({k: np.asarray(v) for k, v in series.signals.items()})
+        genes = None
+        if batch.kind == FUZZY:
+            genes = (np.asarray(batch.genes[0], dtype=float) if batch.genes is not None
+                     else self.genes)
+        return Result(ride=ride, energy=energy, metrics=metrics, params=self.params,
+                      seed=self.seed, controller=batch.name, genes=genes,
+                      cycle_name=self.cycle.name, actuators_powered=self.actuators_powered)
+
+
+def _get(obj: Any, key: str) -> Any:
+    val = obj.get(key) if isinstance(obj, dict) else getattr(obj, key, None)
+    if val is None:
+        raise ParameterError(f"ride metrics lack {key!r}")
+    return val

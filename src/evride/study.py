@@ -1,0 +1,403 @@
+"""The paper's study: passive, skyhook, non-optimised and GA-optimised fuzzy, per drive cycle.
+
+:func:`run_study` reproduces Table 5 and Figures 4, 9–15 of the seed paper, beside passive and
+skyhook baselines. Per cycle, on **one** seeded ISO 8608 road shared by every controller:
+
+1. the GA (:func:`evride.optimize.optimize_controller`) tunes the 15 membership-function genes
+   against J (Eq. 16) normalised by the non-optimised controller on that road, with
+   checkpoints in ``out_dir/<cycle>/ga/`` (a re-run with the same settings resumes there);
+2. four single runs (:class:`evride.simulation.Simulation`, same seed so the same road) give the
+   metrics and time series of the passive car, skyhook, non-optimised and optimised fuzzy.
+
+Everything is written into a staging folder and moved into ``out_dir`` only when the whole study
+is done (only the GA checkpoints live in ``out_dir`` during the run, so an interrupted study can
+resume). Table 5 and the figures are drawn from the saved files by
+:func:`evride.report.write_outputs`, the same code ``evride report DIR`` runs.
+"""
+
+from __future__ import annotations
+
+import logging
+import platform
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import __version__
+from .errors import ParameterError
+from .io import atomic_write_json, staged_dir
+from .params import Parameters
+
+__all__ = ["QUICK_GENERATIONS", "QUICK_POPULATION", "RIDE_COLUMNS", "RIDE_OUTPUT_DT_S",
+           "StudyResult", "run_study", "versions"]
+
+logger = logging.getLogger(__name__)
+
+#: GA size of ``quick=True`` (the physics is unchanged: same cycles, same time step).
+QUICK_POPULATION = 12
+QUICK_GENERATIONS = 6
+#: Sample interval of the saved ride time series (s); the energy series is 1 Hz (per interval).
+RIDE_OUTPUT_DT_S = 0.05
+
+_C = ("FL", "FR", "RL", "RR")
+#: Ride signals kept in ``<ctrl>_ride.parquet`` (those the single run provides): what the
+#: figures need plus the main body, travel, force and power signals. Stored as float32 (time
+#: as float64): 7 significant digits are plenty for plots and cut a full study from ~190 MB
+#: (all 65 signals in float64) to ~45 MB. The metrics in summary.json are the kernel's float64.
+RIDE_COLUMNS = (
+    "time_s", "speed_m_per_s", *(f"road_{c}_m" for c in _C),
+    "a_body_z_m_s2", "a_pitch_rad_s2", "a_roll_rad_s2",
+    "aw_body_z_m_s2", "aw_pitch_rad_s2", "aw_roll_rad_s2",
+    *(f"travel_{c}_m" for c in _C), *(f"force_{c}_N" for c in _C),
+    *(f"power_mech_{c}_W" for c in _C),
+    "power_actuator_mech_W", "power_actuator_electric_W", "airborne",
+)
+
+#: Study controller key → Simulation controller name (and whether it takes the GA genes).
+_RUNS: dict[str, tuple[str, bool]] = {
+    "passive": ("passive", False),
+    "skyhook": ("skyhook", False),
+    "non_op": ("fuzzy", False),
+    "op": ("fuzzy", True),
+}
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """What :func:`run_study` produced.
+
+    Attributes
+    ----------
+    out_dir : pathlib.Path
+        The results folder.
+    summary : dict
+        The content of ``summary.json``.
+    table : pandas.DataFrame
+        Table 5 (the content of ``table5.csv``).
+    markdown : str
+        Table 5 as Markdown (the content of ``table5.md``).
+    files : list of pathlib.Path
+        Every file written, relative to ``out_dir`` (GA checkpoints excluded).
+    wall_time_s : float
+        Wall time of the whole study, figures included (s).
+    optimizations : dict of str to OptimizationResult
+        The GA result of each cycle.
+    """
+
+    out_dir: Path
+    summary: dict[str, Any]
+    table: Any
+    markdown: str
+    files: list[Path]
+    wall_time_s: float
+    optimizations: dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+def versions() -> dict[str, str]:
+    """Versions of evride, Python and the numerical libraries behind a result."""
+    import numba
+    import pymoo
+    import scipy
+
+    return {"evride": __version__, "python": platform.python_version(),
+            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
+            "pymoo": pymoo.__version__}
+
+
+def _floats(d: Mapping[str, Any]) -> dict[str, Any]:
+    """Metric dict → JSON-ready scalars (arrays of one candidate become their only value)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        a = np.asarray(v)
+        if a.size == 1:
+            x = a.reshape(-1)[0].item()
+            out[k] = x if isinstance(x, (bool, int)) or x is None else float(x)
+        else:
+            out[k] = a.tolist()
+    return out
+
+
+def _write_parquet(df: Any, path: Path) -> None:
+    """Parquet with zstd: float time series compress ~3x, which keeps a full study in tens of MB."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    df.to_parquet(path, index=False, compression="zstd")
+
+
+def _ride_table(df: Any) -> Any:
+    """The saved subset of a ride DataFrame (:data:`RIDE_COLUMNS`), signals as float32."""
+    cols = [c for c in RIDE_COLUMNS if c in df.columns]
+    out = df[cols].copy()
+    for c in cols:
+        if c != "time_s" and out[c].dtype == np.float64:
+            out[c] = out[c].astype(np.float32)
+    return out
+
+
+def _ride_params(params: Parameters) -> Parameters:
+    """``params`` recording ride series every :data:`RIDE_OUTPUT_DT_S` when the step allows it.
+
+    Only the recording interval changes (the physics and the streamed metrics do not): the full
+    2 ms × 4 corners × tens of signals of a 1800 s cycle would be gigabytes, and figures need
+    no more than 20 samples per second.
+    """
+    dt = params.simulation.dt_s
+    ratio = RIDE_OUTPUT_DT_S / dt
+    if params.simulation.output_dt_s < RIDE_OUTPUT_DT_S and abs(ratio - round(ratio)) < 1e-9:
+        return params.replace(simulation={"output_dt_s": RIDE_OUTPUT_DT_S})
+    return params
+
+
+def _progress_for(progress: Any, cycle: str) -> Any:
+    """The optimiser's progress argument for one cycle."""
+    if progress is None or isinstance(progress, bool):
+        return bool(progress)
+    if callable(progress):
+        return progress(cycle)
+    raise ParameterError(f"progress={progress!r} must be True, False, None or a callable "
+                         "cycle name -> ProgressReporter")
+
+
+def _resume_dir(ga_dir: Path) -> Path | None:
+    """``ga_dir`` when it holds a checkpoint of an interrupted run, else None."""
+    from .optimize.checkpoint import CHECKPOINT_NAME
+
+    return ga_dir if (ga_dir / CHECKPOINT_NAME).is_file() else None
+
+
+def run_study(params: Parameters, *, out_dir: str | Path,
+              cycles: Sequence[str] = ("udds", "nedc", "wltc3b"), seed: int = 1,
+              quick: bool = False,
+              progress: bool | Callable[[str], Any] | None = None,
+              executor: Callable[[Any], Any] | None = None) -> StudyResult:
+    """Reproduce the paper's Table 5 and figures for the given cycles.
+
+    Parameters
+    ----------
+    params : Parameters
+        Model, objective and GA settings (``params.optimizer``: population, generations,
+        stall criterion).
+    out_dir : path
+        Results folder (created; existing files of the same names are replaced at the end).
+    cycles : sequence of str
+        Bundled cycle names or aliases (``udds``, ``nedc``, ``wltc3b``/``wltc3``/``wltp``), or
+        CSV paths. Each is run on its own road drawn from ``seed``.
+    seed : int
+        Seed of the road profiles and of the GA (same seed, same result).
+    quick : bool
+        Shrink the GA to :data:`QUICK_POPULATION` × :data:`QUICK_GENERATIONS` (20–40 s per
+        cycle on two cores); the model, cycles and time step are unchanged.
+    progress : bool or callable, optional
+        ``True``: a progress bar per cycle on stderr (when it is a terminal); ``False``/None:
+        silent; or a callable ``cycle name -> ProgressReporter``.
+    executor : callable, optional
+        ``evaluator -> Executor`` (e.g. ``lambda ev: DaskExecutor(ev, n_workers=4)``): who
+        evaluates the GA populations of each cycle; the study closes each executor it made.
+        Default: in process.
+
+    Returns
+    -------
+    StudyResult
+
+    Raises
+    ------
+    DataError
+        Unknown cycle name or malformed cycle file.
+    ParameterError
+        Bad seed, settings or cycle list.
+
+    Notes
+    -----
+    A checkpoint left in ``out_dir/<cycle>/ga/`` by an interrupted (or finished) study with the
+    same settings is resumed, and the result is the uninterrupted one; a checkpoint of other
+    settings (another seed, ``quick``, parameters) is replaced by a fresh GA.
+    """
+    from . import cycles as _cycles
+    from .report import SUMMARY_FORMAT, SUMMARY_FORMAT_VERSION, write_outputs
+
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ParameterError(f"seed={seed!r} must be an integer >= 0")
+    if not isinstance(params, Parameters):
+        raise ParameterError(f"params must be a Parameters, got {type(params).__name__}")
+    if not cycles:
+        raise ParameterError("cycles: give at least one drive cycle")
+    t_start = time.perf_counter()
+    out = Path(out_dir)
+    # Load every cycle before any work so that a typo fails in milliseconds, not after a GA.
+    loaded = {}
+    for name in cycles:
+        cyc = _cycles.load(name)
+        if cyc.name in loaded:
+            raise ParameterError(f"cycle {name!r} given twice (as {cyc.name!r})")
+        loaded[cyc.name] = cyc
+    population = QUICK_POPULATION if quick else params.optimizer.population_size
+    generations = QUICK_GENERATIONS if quick else params.optimizer.generations
+    ride_params = _ride_params(params)
+
+    summary: dict[str, Any] = {
+        "format": SUMMARY_FORMAT,
+        "format_version": SUMMARY_FORMAT_VERSION,
+        "evride_version": __version__,
+        "versions": versions(),
+        "seed": int(seed),
+        "quick": bool(quick),
+        "cycles": list(loaded),
+        "settings": {
+            "ga": {"population": population, "generations": generations,
+                   "stall_generations": params.optimizer.stall_generations,
+                   "stall_tolerance": params.optimizer.stall_tolerance},
+            "ride_output_dt_s": ride_params.simulation.output_dt_s,
+            "params": params.to_dict(),
+        },
+        "wall_time_s": {},
+        "results": {},
+    }
+    optimizations: dict[str, Any] = {}
+    with staged_dir(out) as stage:
+        for name, cyc in loaded.items():
+            summary["results"][name], optimizations[name], summary["wall_time_s"][name] = \
+                _run_cycle(name, cyc, params, ride_params, seed=int(seed),
+                           population=population, generations=generations, out=out,
+                           stage=stage, progress=progress, executor=executor)
+        summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
+        atomic_write_json(stage / "summary.json", summary)
+        t_fig = time.perf_counter()
+        files = write_outputs(stage)
+        logger.info("tables and figures drawn in %.1f s", time.perf_counter() - t_fig)
+        files.append(Path("summary.json"))
+        files += sorted(p.relative_to(stage) for p in stage.rglob("*.parquet"))
+        files += sorted(p.relative_to(stage) for p in stage.rglob("*.csv")
+                        if p.name != "table5.csv")
+        markdown = (stage / "table5.md").read_text(encoding="utf-8")
+        import pandas as pd
+
+        table = pd.read_csv(stage / "table5.csv")
+    return StudyResult(out_dir=out, summary=summary, table=table, markdown=markdown,
+                       files=files, wall_time_s=time.perf_counter() - t_start,
+                       optimizations=optimizations)
+
+
+def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameters, *,
+               seed: int, population: int, generations: int, out: Path, stage: Path,
+               progress: Any, executor: Callable[[Any], Any] | None
+               ) -> tuple[dict[str, Any], Any, dict[str, float]]:
+    """GA and the four final runs of one cycle; writes its files into ``stage/<name>/``."""
+    import pandas as pd
+
+    from .control import fuzzy
+    from .objective import objective_terms
+    from .optimize import StudyEvaluator, optimize_controller
+    from .powertrain import traction_power
+    from .simulation import Simulation
+
+    t0 = time.perf_counter()
+    logger.info("%s: GA, population %d x up to %d generations", name, population, generations)
+    evaluator = StudyEvaluator(cycle, params, seed=seed)
+    ga_dir = out / name / "ga"
+    resume = _resume_dir(ga_dir)
+    if resume is not None:
+        logger.info("%s: checkpoint found in %s, resuming the GA", name, resume)
+    ex = executor(evaluator) if executor is not None else None
+
+    def optimise(resume_from: Path | None) -> Any:
+        return optimize_controller(evaluator, params, seed=seed, out_dir=ga_dir,
+                                   resume=resume_from, progress=_progress_for(progress, name),
+                                   executor=ex, generations=generations, population=population)
+
+    try:
+        try:
+            opt = optimise(resume)
+        except ParameterError as exc:
+            # A checkpoint of other settings (e.g. a --quick run into the same folder) is a
+            # stale cache: this study replaces every output of that folder anyway, so start
+            # the GA afresh (its checkpoint is overwritten after the first generation).
+            if resume is None or not str(exc).startswith("resume:"):
+                raise
+            logger.info("%s: the checkpoint in %s is from other settings; starting anew",
+                        name, ga_dir)
+            resume = None
+            opt = optimise(None)
+    finally:
+        if ex is not None:
+            ex.close()
+    t_ga = time.perf_counter() - t0
+    logger.info("%s: GA done in %.1f s (%s), best J %.6f; final runs of the 4 controllers",
+                name, t_ga, opt.stop_reason, opt.best_J)
+
+    t1 = time.perf_counter()
+    best_genes = np.asarray(opt.best_genes, dtype=float).reshape(-1)
+    default_genes = np.asarray(evaluator.default_genes(), dtype=float).reshape(-1)
+    reference = opt.reference
+    rel = Path(name)
+    runs: dict[str, Any] = {}
+    files: dict[str, Any] = {"ride": {}, "energy": {}}
+    for key, (controller, tuned) in _RUNS.items():
+        sim = Simulation(ride_params, cycle, controller=controller,
+                         genes=best_genes if tuned else None, seed=seed)
+        result = sim.run()
+        metrics = _floats(result.metrics)
+        terms = objective_terms({k: np.atleast_1d(v) for k, v in result.metrics.items()},
+                                reference, params.objective)
+        runs[key] = {"controller": controller, "metrics": metrics, "objective": _floats(terms)}
+        for kind in ("ride", "energy"):
+            path = rel / "runs" / f"{key}_{kind}.parquet"
+            df = result.to_dataframe(kind)
+            _write_parquet(_ride_table(df) if kind == "ride" else df, stage / path)
+            files[kind][key] = path.as_posix()
+    tr = traction_power(cycle, params)
+    path = rel / "traction_power.parquet"
+    _write_parquet(pd.DataFrame({"time_s": np.asarray(tr.t_mid_s, dtype=float),
+                                 "power_W": np.asarray(tr.power_electric_W, dtype=float)}),
+                   stage / path)
+    files["traction_power"] = path.as_posix()
+
+    hist = pd.DataFrame(opt.history)
+    path = rel / "ga_history.csv"
+    (stage / path).parent.mkdir(parents=True, exist_ok=True)
+    hist.to_csv(stage / path, index=False, float_format="%.17g")
+    files["ga_history"] = path.as_posix()
+    pop_genes = np.asarray(opt.final_population_genes, dtype=float)
+    pop_J = np.asarray(opt.final_population_J, dtype=float).reshape(-1)
+    pop = pd.DataFrame(pop_genes, columns=[f"g{i:02d}" for i in range(pop_genes.shape[1])])
+    pop["J"] = pop_J
+    path = rel / "ga_population.csv"
+    pop.to_csv(stage / path, index=False, float_format="%.17g")
+    files["ga_population"] = path.as_posix()
+    t_runs = time.perf_counter() - t1
+
+    j_final = float(runs["op"]["objective"]["J"])
+    if not np.isclose(j_final, float(opt.best_J), rtol=1e-6, atol=0.0):
+        # The GA's batched kernel and the single run are the same model; a difference means
+        # the road or the physics of the two paths differ, which would make Table 5 mix them.
+        logger.warning("%s: J of the final optimised run %.8f differs from the GA's best %.8f",
+                       name, j_final, float(opt.best_J))
+    n_grid = params.control.fuzzy_surface_points
+    stats = cycle.stats().as_dict()
+    res = {
+        "cycle": {**stats, "source": cycle.source},
+        "reference": reference.to_dict(),
+        "runs": runs,
+        "ga": {
+            "best_J": float(opt.best_J),
+            "mean_J": float(np.mean(pop_J)),
+            "best_J_final_run": j_final,
+            "best_terms": _floats(opt.best_terms),
+            "best_genes": best_genes.tolist(),
+            "default_genes": default_genes.tolist(),
+            # as the kernel used them: input breakpoints rounded to the surface grid
+            "best_breakpoints": fuzzy.decode_genes(best_genes, n_grid)[0].tolist(),
+            "default_breakpoints": fuzzy.decode_genes(default_genes, n_grid)[0].tolist(),
+            "final_population_J": pop_J.tolist(),
+            "n_generations": len(hist),
+            "n_evals": int(hist["n_evals"].iloc[-1]) if "n_evals" in hist and len(hist) else 0,
+            "stop_reason": str(opt.stop_reason),
+            "resumed": resume is not None,
+            "settings": opt.settings,
+            "seed": int(opt.seed),
+        },
+        "files": files,
+    }
+    return res, opt, {"ga_s": t_ga, "final_runs_s": t_runs}

@@ -1,0 +1,605 @@
+"""The batched closed-loop ride kernel (numba): P candidate controllers over one drive cycle.
+
+One compiled function, :func:`ride_kernel`, advances the full car with actuator lag, tyre
+lift-off, four corner controllers and the ISO 2631-1 filters for every candidate, and streams
+the ride metrics (DESIGN §5): nothing of the length of the cycle is stored per candidate except
+the mean actuator electric power of each cycle interval.
+
+Layout. Candidates are split into chunks, one ``prange`` iteration each (one or more per
+thread). Inside a chunk the time loop is outer and every stage of a step is a short loop over
+the chunk's candidates with the state laid out (n_state, P_chunk): contiguous, branch-light,
+vectorisable. All work arrays are allocated once per chunk, before the time loop.
+
+Step k (t_k = k·dt), per candidate:
+
+1. outputs from the state x_k: corner body displacement/velocity, wheel displacement/velocity,
+   travel δ_i = z_s,i − z_u,i and its rate, suspension force on the body corner
+   f_i = F_i − k_i δ_i − c_i δ̇_i (F_i the *lagged* actuator force, so the accelerations contain
+   its feedthrough), body accelerations z̈_s = Σf/m_s, θ̈ = Σx_i f_i/I_y, φ̈ = Σy_i f_i/I_x,
+   corner accelerations, tyre extension z_u,i − z_r,i and the contact mode;
+2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max·S(d, Dd)) and the
+   value held over the step, extrapolated to mid-step: u_k + ½(u_k − u_k−1) (DESIGN §4);
+3. metrics at t_k: actuator power P_a,i = F_i·δ̇_i (Eq. 13) split into consumption and
+   regeneration, electric power (P/η_m or P·η_g) into the current cycle interval, ISO filters
+   (direct form II transposed second-order sections), max |travel|, dynamic tyre load²,
+   airborne count;
+4. exact update x_k+1 (:mod:`.discretize`): in contact mode 0 the symmetric and antisymmetric
+   blocks with the road increment shared by the chunk; a candidate with a wheel in the air
+   takes the dense matrices of its mode; the lag in closed form F_k+1 = e·F_k + (1 − e)·u;
+5. divergence check: a non-finite state or |z_s| > 1 m or |z_u,i| > 1 m flags the candidate;
+   its state is held at zero and it stops accumulating (never raises).
+
+Only IEEE operations in a fixed order per candidate, no fast-math, no reductions across
+candidates: a candidate's numbers do not depend on the batch it is in or its position.
+
+Note on numba's cache: the cached machine code also contains the inlined
+:func:`evride.control.fuzzy.surface_lookup`, but numba only checks this file's timestamp. After
+changing ``surface_lookup``, touch this file (or remove ``__pycache__``).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..control.base import FUZZY, PASSIVE, SKYHOOK
+from ..control.fuzzy import surface_lookup
+from .fullcar import CORNERS
+
+__all__ = [
+    "ACC_AIRBORNE",
+    "ACC_AW2",
+    "ACC_E_CONSUMED",
+    "ACC_E_ELECTRIC",
+    "ACC_E_REGEN",
+    "ACC_TRAVEL",
+    "ACC_TYRE2",
+    "CORNER_ROWS",
+    "N_ACC",
+    "SIGNAL_NAMES",
+    "ride_kernel",
+]
+
+# Accumulator columns of ``acc_out`` (P, N_ACC).
+ACC_AW2 = 0          # 0, 1, 2: Σ weighted² heave (m/s²)², pitch, roll ((rad/s²)²)
+ACC_TRAVEL = 3       # 3..6: max |travel| FL, FR, RL, RR (m)
+ACC_E_CONSUMED = 7   # Σ_k Σ_i max(P_a,i, 0) (W; × dt = J)
+ACC_E_REGEN = 8      # Σ_k Σ_i max(−P_a,i, 0)
+ACC_E_ELECTRIC = 9   # Σ_k Σ_i electric power (W, + drawn)
+ACC_AIRBORNE = 10    # steps with any wheel airborne
+ACC_TYRE2 = 11       # Σ_k Σ_i (dynamic tyre load)² (N²)
+N_ACC = 12
+
+# Rows of the per-corner property array handed to the kernel (shape (CORNER_ROWS, 4)).
+CORNER_ROWS = 7      # x, y, k_s, c_s, k_t, F0, Δ0
+
+_BODY_SIGNALS = (
+    "z_body_m", "pitch_rad", "roll_rad", "v_body_z_m_s", "pitch_rate_rad_s", "roll_rate_rad_s",
+    "a_body_z_m_s2", "a_pitch_rad_s2", "a_roll_rad_s2",
+    "aw_body_z_m_s2", "aw_pitch_rad_s2", "aw_roll_rad_s2",
+)
+_CORNER_SIGNALS = (
+    "road_{c}_m", "z_wheel_{c}_m", "v_wheel_{c}_m_s", "z_corner_{c}_m", "v_corner_{c}_m_s",
+    "a_corner_{c}_m_s2", "travel_{c}_m", "force_{c}_N", "command_{c}_N", "power_mech_{c}_W",
+    "tyre_force_{c}_N", "tyre_load_{c}_N",
+)
+_TOTAL_SIGNALS = ("power_actuator_mech_W", "power_actuator_electric_W", "airborne")
+#: Names of the recorded columns, in kernel order (speed is added by the caller).
+SIGNAL_NAMES = (
+    _BODY_SIGNALS
+    + tuple(s.format(c=c) for c in CORNERS for s in _CORNER_SIGNALS)
+    + _TOTAL_SIGNALS
+)
+_NB = len(_BODY_SIGNALS)
+_NC = len(_CORNER_SIGNALS)
+_NT0 = _NB + 4 * _NC
+
+# Kernel plant coordinates (see discretize.py): sym 0-7, anti 8-13.
+# Wheel heave of corner i = x[ws] ± x[wa]; velocity = x[ws + 4] ± x[wa + 3].
+
+
+# Each stage is its own small compiled function: LLVM vectorises the candidate loops of a
+# small function reliably (in one huge function it gave up and kept the scalar loops with
+# negative-index handling), and the call costs a few ns per step, shared by the chunk.
+_JIT = {"cache": True, "nogil": True, "boundscheck": False}
+
+
+@nb.njit(**_JIT)
+def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # pragma: no cover
+    """Stage 1: travel, rates, corner forces and accelerations, tyre extension, contact mode.
+
+    Returns the number of candidates with a wheel in the air.
+    """
+    for i in range(4):
+        xi = corner[0, i]
+        yi = corner[1, i]
+        ksi = corner[2, i]
+        csi = corner[3, i]
+        zri = zk[i]
+        ws = 2 if i < 2 else 3
+        wa = 9 if i < 2 else 10
+        sg = 1.0 if i % 2 == 0 else -1.0
+        for p in range(pc):
+            zb = x[0, p] + (xi * x[1, p] + yi * x[8, p])
+            vbv = x[4, p] + (xi * x[5, p] + yi * x[11, p])
+            zw = x[ws, p] + sg * x[wa, p]
+            vw = x[ws + 4, p] + sg * x[wa + 3, p]
+            d = zb - zw
+            dv = vbv - vw
+            tr[i, p] = d
+            rv[i, p] = dv
+            vb[i, p] = vbv
+            fs[i, p] = F[i, p] - (ksi * d + csi * dv)
+            ext[i, p] = zw - zri
+    inv_ms = 1.0 / body[0]
+    inv_iy = 1.0 / body[1]
+    inv_ix = 1.0 / body[2]
+    cx0, cx1, cx2, cx3 = corner[0, 0], corner[0, 1], corner[0, 2], corner[0, 3]
+    cy0, cy1, cy2, cy3 = corner[1, 0], corner[1, 1], corner[1, 2], corner[1, 3]
+    # Sums as balanced trees: a fixed order (no fast-math) with short dependency chains.
+    for p in range(pc):
+        f0 = fs[0, p]
+        f1 = fs[1, p]
+        f2 = fs[2, p]
+        f3 = fs[3, p]
+        ab[0, p] = ((f0 + f1) + (f2 + f3)) * inv_ms
+        ab[1, p] = ((cx0 * f0 + cx1 * f1) + (cx2 * f2 + cx3 * f3)) * inv_iy
+        ab[2, p] = ((cy0 * f0 + cy1 * f1) + (cy2 * f2 + cy3 * f3)) * inv_ix
+    for i in range(4):
+        xi = corner[0, i]
+        yi = corner[1, i]
+        for p in range(pc):
+            dd[i, p] = ab[0, p] + (xi * ab[1, p] + yi * ab[2, p])
+    d0, d1, d2, d3 = corner[6, 0], corner[6, 1], corner[6, 2], corner[6, 3]
+    n_air = 0
+    for p in range(pc):
+        m = ((1 if ext[0, p] > d0 else 0) + (2 if ext[1, p] > d1 else 0)
+             + (4 if ext[2, p] > d2 else 0) + (8 if ext[3, p] > d3 else 0))
+        mode[p] = m
+        n_air += 1 if m != 0 else 0
+    return n_air
+
+
+@nb.njit(**_JIT)
+def _command(kind, c_sky, surfaces, c0, inv_vs, inv_as, f_max, vb, dd, u, pc):  # pragma: no cover
+    """Stage 2a: the controller command u_k of every corner (passive: left at zero)."""
+    if kind == SKYHOOK:
+        for i in range(4):
+            for p in range(pc):
+                u[i, p] = -c_sky[c0 + p] * vb[i, p]
+    elif kind == FUZZY:
+        for p in range(pc):
+            surf = surfaces[c0 + p]
+            for i in range(4):
+                # Clipped here without branches (min/max), so the clipping branches inside
+                # surface_lookup are never taken and always predicted: on real, often
+                # saturated inputs this halves the cost of a lookup. NaN cannot reach it
+                # (diverged states are zeroed) and would stay NaN through min/max anyway.
+                d = min(max(vb[i, p] * inv_vs, -1.0), 1.0)
+                a = min(max(dd[i, p] * inv_as, -1.0), 1.0)
+                u[i, p] = -f_max * surface_lookup(surf, d, a)
+
+
+@nb.njit(**_JIT)
+def _hold(u, u_prev, um, extrapolate, clip, f_max, pc):  # pragma: no cover
+    """Stage 2b: the value held over the step, u_k + ½(u_k − u_k−1), optionally clipped."""
+    if extrapolate:
+        for i in range(4):
+            for p in range(pc):
+                um[i, p] = u[i, p] + 0.5 * (u[i, p] - u_prev[i, p])
+                u_prev[i, p] = u[i, p]
+    else:
+        for i in range(4):
+            for p in range(pc):
+                um[i, p] = u[i, p]
+                u_prev[i, p] = u[i, p]
+    if clip:
+        # The continuous fuzzy command never leaves [−F_max, F_max]; neither may its average.
+        for i in range(4):
+            for p in range(pc):
+                um[i, p] = min(max(um[i, p], -f_max), f_max)
+
+
+@nb.njit(**_JIT)
+def _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc):  # pragma: no cover
+    """Stage 3a: actuator power P_a,i = F_i·δ̇_i (Eq. 13) into the energy accumulators."""
+    for i in range(4):
+        for p in range(pc):
+            w = alive[p]
+            pw = F[i, p] * rv[i, p]
+            acc[ACC_E_CONSUMED, p] += w * max(pw, 0.0)
+            acc[ACC_E_REGEN, p] += w * max(-pw, 0.0)
+            pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
+            acc[ACC_E_ELECTRIC, p] += pel
+            seg_acc[p] += pel
+
+
+@nb.njit(**_JIT)
+def _sos_filter(sos, st, src, row, dst, tmp, pc):  # pragma: no cover
+    """Stage 3b: one cascade of second-order sections (direct form II transposed)."""
+    for p in range(pc):
+        tmp[p] = src[row, p]
+    for s in range(sos.shape[0]):
+        b0 = sos[s, 0]
+        b1 = sos[s, 1]
+        b2 = sos[s, 2]
+        a1 = sos[s, 4]
+        a2 = sos[s, 5]
+        for p in range(pc):
+            v = tmp[p]
+            y = b0 * v + st[s, 0, p]
+            st[s, 0, p] = (b1 * v - a1 * y) + st[s, 1, p]
+            st[s, 1, p] = b2 * v - a2 * y
+            tmp[p] = y
+    for p in range(pc):
+        dst[row, p] = tmp[p]
+
+
+@nb.njit(**_JIT)
+def _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc):  # pragma: no cover
+    """Stage 3c: weighted², max |travel|, dynamic tyre load², airborne steps."""
+    for p in range(pc):
+        w = alive[p]
+        acc[ACC_AW2, p] += w * (aw[0, p] * aw[0, p])
+        acc[ACC_AW2 + 1, p] += w * (aw[1, p] * aw[1, p])
+        acc[ACC_AW2 + 2, p] += w * (aw[2, p] * aw[2, p])
+        acc[ACC_AIRBORNE, p] += w if mode[p] != 0 else 0.0
+    for i in range(4):
+        kti = corner[4, i]
+        f0i = corner[5, i]
+        d0i = corner[6, i]
+        for p in range(pc):
+            w = alive[p]
+            acc[ACC_TRAVEL + i, p] = max(acc[ACC_TRAVEL + i, p], w * abs(tr[i, p]))
+            e = ext[i, p]
+            # Airborne (with lift-off): the tyre carries nothing, −F0 from static.
+            fd = -f0i if (liftoff and e > d0i) else -kti * e
+            acc[ACC_TYRE2, p] += w * (fd * fd)
+
+
+@nb.njit(**_JIT)
+def _road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover
+    """Mode-0 road and constant increment Γ_r0·z_k + Γ_r1·z_k+1 + γ (shared by a chunk)."""
+    for r in range(14):
+        s_ = gc[0, r]
+        for j in range(4):
+            s_ += gr0[0, r, j] * zk[j] + gr1[0, r, j] * zk1[j]
+        rinc[r] = s_
+
+
+@nb.njit(**_JIT)
+def _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc):  # pragma: no cover
+    """Stage 4a: contact-mode-0 update with the symmetric (8) and antisymmetric (6) blocks."""
+    for p in range(pc):
+        sin_[0, p] = F[0, p] + F[1, p]
+        sin_[1, p] = F[2, p] + F[3, p]
+        sin_[2, p] = um[0, p] + um[1, p]
+        sin_[3, p] = um[2, p] + um[3, p]
+        ain[0, p] = F[0, p] - F[1, p]
+        ain[1, p] = F[2, p] - F[3, p]
+        ain[2, p] = um[0, p] - um[1, p]
+        ain[3, p] = um[2, p] - um[3, p]
+    for r in range(8):
+        q0 = phi_s[r, 0]
+        q1 = phi_s[r, 1]
+        q2 = phi_s[r, 2]
+        q3 = phi_s[r, 3]
+        q4 = phi_s[r, 4]
+        q5 = phi_s[r, 5]
+        q6 = phi_s[r, 6]
+        q7 = phi_s[r, 7]
+        g0 = gam_s[r, 0]
+        g1 = gam_s[r, 1]
+        g2 = gam_s[r, 2]
+        g3 = gam_s[r, 3]
+        rr = rinc[r]
+        for p in range(pc):
+            xn[r, p] = (
+                (((q0 * x[0, p] + q1 * x[1, p]) + (q2 * x[2, p] + q3 * x[3, p]))
+                 + ((q4 * x[4, p] + q5 * x[5, p]) + (q6 * x[6, p] + q7 * x[7, p])))
+                + (((g0 * sin_[0, p] + g1 * sin_[1, p]) + (g2 * sin_[2, p] + g3 * sin_[3, p]))
+                   + rr)
+            )
+    for r in range(6):
+        q0 = phi_a[r, 0]
+        q1 = phi_a[r, 1]
+        q2 = phi_a[r, 2]
+        q3 = phi_a[r, 3]
+        q4 = phi_a[r, 4]
+        q5 = phi_a[r, 5]
+        g0 = gam_a[r, 0]
+        g1 = gam_a[r, 1]
+        g2 = gam_a[r, 2]
+        g3 = gam_a[r, 3]
+        rr = rinc[8 + r]
+        for p in range(pc):
+            xn[8 + r, p] = (
+                (((q0 * x[8, p] + q1 * x[9, p]) + (q2 * x[10, p] + q3 * x[11, p]))
+                 + ((q4 * x[12, p] + q5 * x[13, p]) + rr))
+                + ((g0 * ain[0, p] + g1 * ain[1, p]) + (g2 * ain[2, p] + g3 * ain[3, p]))
+            )
+
+
+@nb.njit(**_JIT)
+def _plant_dense(x, xn, F, um, mode, skip_mode0, phi, gu, gr0, gr1, gc, zk, zk1,
+                 pc):  # pragma: no cover
+    """Stage 4b: dense update of the candidates in another contact mode (or all of them)."""
+    for p in range(pc):
+        m = mode[p]
+        if skip_mode0 and m == 0:
+            continue
+        for r in range(14):
+            s_ = gc[m, r]
+            for j in range(4):
+                s_ += gr0[m, r, j] * zk[j] + gr1[m, r, j] * zk1[j]
+            for c in range(14):
+                s_ += phi[m, r, c] * x[c, p]
+            for j in range(4):
+                s_ += phi[m, r, 14 + j] * F[j, p] + gu[m, r, j] * um[j, p]
+            xn[r, p] = s_
+
+
+@nb.njit(**_JIT)
+def _lag(F, um, decay, gain, pc):  # pragma: no cover
+    """Stage 4c: exact first-order lag under a held command, F_k+1 = e·F_k + (1 − e)·u."""
+    for i in range(4):
+        for p in range(pc):
+            F[i, p] = decay * F[i, p] + gain * um[i, p]
+
+
+@nb.njit(**_JIT)
+def _check(xn, F, ok, pc):  # pragma: no cover
+    """Stage 5: ok[p] = 1 if candidate p's new state is finite with |z_s|, |z_u,i| <= 1 m."""
+    n_bad = 0
+    for p in range(pc):
+        zfl = xn[2, p] + xn[9, p]
+        zfr = xn[2, p] - xn[9, p]
+        zrl = xn[3, p] + xn[10, p]
+        zrr = xn[3, p] - xn[10, p]
+        big = max(max(abs(xn[0, p]), abs(zfl)), max(max(abs(zfr), abs(zrl)), abs(zrr)))
+        rest = ((((xn[1, p] + xn[4, p]) + (xn[5, p] + xn[6, p]))
+                 + ((xn[7, p] + xn[8, p]) + (xn[11, p] + xn[12, p])))
+                + (xn[13, p] + ((F[0, p] + F[1, p]) + (F[2, p] + F[3, p]))))
+        # NaN fails both comparisons; & (not `and`) keeps the loop branch-free.
+        good = (big <= 1.0) & (abs(rest) < np.inf)
+        ok[p] = 1.0 if good else 0.0
+        n_bad += 0 if good else 1
+    return n_bad
+
+
+@nb.njit(**_JIT)
+def _freeze(alive, xn, F, u_prev, wk, wp, wr, pc):  # pragma: no cover
+    """Hold diverged candidates at rest: finite values that the masks then ignore."""
+    for p in range(pc):
+        if alive[p] == 0.0:
+            for r in range(14):
+                xn[r, p] = 0.0
+            for i in range(4):
+                F[i, p] = 0.0
+                u_prev[i, p] = 0.0
+            for s in range(wk.shape[0]):
+                wk[s, 0, p] = 0.0
+                wk[s, 1, p] = 0.0
+            for s in range(wp.shape[0]):
+                wp[s, 0, p] = 0.0
+                wp[s, 1, p] = 0.0
+                wr[s, 0, p] = 0.0
+                wr[s, 1, p] = 0.0
+
+
+@nb.njit(parallel=True, **_JIT)
+def ride_kernel(
+    z_road, seg_index, seg_dt, x0,
+    sym_ok, phi_s, gam_s, phi_a, gam_a,
+    phi_m, gu_m, gr0_m, gr1_m, gc_m, lag_decay,
+    corner, body, sos_k, sos_e,
+    kind, c_sky, surfaces, inv_vs, inv_as, f_max,
+    eta_m, eta_g, dt, extrapolate, liftoff,
+    chunk_bounds, rec_stride, rec,
+    acc_out, pint_out, diverged_out, div_step_out,
+):  # pragma: no cover - compiled; exercised through ride.py
+    """Advance P candidates over the whole cycle (see the module notes).
+
+    Parameters
+    ----------
+    z_road : float64 (n + 1, 4)
+        Road elevation under FL, FR, RL, RR at t_k (m).
+    seg_index : int64 (n,)
+        Cycle interval of each step.
+    seg_dt : float64 (N − 1,)
+        Cycle interval durations (s).
+    x0 : float64 (18,)
+        Initial state in kernel coordinates (14 plant + 4 lag forces).
+    sym_ok : bool
+        Use the block update in contact mode 0.
+    phi_s, gam_s, phi_a, gam_a : float64
+        Mode-0 blocks (8, 8), (8, 4), (6, 6), (6, 4).
+    phi_m, gu_m, gr0_m, gr1_m, gc_m : float64
+        Dense matrices of every contact mode: (M, 14, 18), (M, 14, 4) ×3, (M, 14).
+    lag_decay : float
+        exp(−dt/τ).
+    corner : float64 (7, 4)
+        Rows x, y, k_s, c_s, k_t, F0, Δ0.
+    body : float64 (3,)
+        m_s, I_y (pitch), I_x (roll).
+    sos_k, sos_e : float64 (n_sections, 6)
+        Wk and We second-order sections.
+    kind : int
+        Controller kind (PASSIVE, SKYHOOK, FUZZY).
+    c_sky : float64 (P,)
+    surfaces : float64 (P, m, m)
+    inv_vs, inv_as, f_max : float
+        1/velocity scale, 1/acceleration scale, F_max.
+    eta_m, eta_g : float
+        Motoring and generating efficiency of the actuators.
+    dt : float
+    extrapolate : bool
+        Mid-step command extrapolation.
+    liftoff : bool
+        Tyres can leave the road (M = 16 modes).
+    chunk_bounds : int64 (n_chunks + 1,)
+    rec_stride : int
+        Record candidate 0 every ``rec_stride`` steps (0: no recording).
+    rec : float64 (n_rec, len(SIGNAL_NAMES))
+    acc_out : float64 (P, N_ACC)
+    pint_out : float64 (P, N − 1)
+        Mean electric actuator power per interval (W), written.
+    diverged_out : uint8 (P,)
+    div_step_out : int64 (P,)
+    """
+    n_steps = z_road.shape[0] - 1
+    n_chunks = chunk_bounds.shape[0] - 1
+    nk = sos_k.shape[0]
+    ne = sos_e.shape[0]
+    inv_eta_m = 1.0 / eta_m
+    lag_gain = 1.0 - lag_decay
+    active = kind != PASSIVE
+
+    for ch in nb.prange(n_chunks):
+        c0 = chunk_bounds[ch]
+        pc = chunk_bounds[ch + 1] - c0
+
+        # ---- work arrays: allocated once per chunk, never inside the time loop
+        x = np.empty((14, pc))
+        xn = np.empty((14, pc))
+        F = np.zeros((4, pc))
+        for r in range(14):
+            for p in range(pc):
+                x[r, p] = x0[r]
+        for i in range(4):
+            for p in range(pc):
+                F[i, p] = x0[14 + i]
+        u = np.zeros((4, pc))
+        u_prev = np.zeros((4, pc))
+        um = np.zeros((4, pc))
+        vb = np.empty((4, pc))
+        dd = np.empty((4, pc))
+        rv = np.empty((4, pc))
+        tr = np.empty((4, pc))
+        ext = np.empty((4, pc))
+        fs = np.empty((4, pc))
+        ab = np.empty((3, pc))
+        aw = np.empty((3, pc))
+        tmp = np.empty(pc)
+        ok = np.empty(pc)
+        sin_ = np.empty((4, pc))
+        ain = np.empty((4, pc))
+        mode = np.zeros(pc, dtype=np.int64)
+        alive = np.ones(pc)
+        wk = np.zeros((nk, 2, pc))
+        wp = np.zeros((ne, 2, pc))
+        wr = np.zeros((ne, 2, pc))
+        acc = np.zeros((N_ACC, pc))
+        seg_acc = np.zeros(pc)
+        rinc = np.zeros(14)
+        zk = np.zeros(4)
+        zk1 = np.zeros(4)
+        n_dead = 0
+        cur_seg = seg_index[0] if n_steps > 0 else 0
+        record = rec_stride > 0 and ch == 0
+
+        for k in range(n_steps):
+            for j in range(4):
+                zk[j] = z_road[k, j]
+                zk1[j] = z_road[k + 1, j]
+            seg = seg_index[k]
+            if seg != cur_seg:
+                scale = dt / seg_dt[cur_seg]
+                for p in range(pc):
+                    pint_out[c0 + p, cur_seg] = seg_acc[p] * scale
+                    seg_acc[p] = 0.0
+                cur_seg = seg
+
+            # 1. outputs of x_k
+            n_air = _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc)
+            if not liftoff:
+                n_air = 0
+            # 2. command and held value
+            if active:
+                _command(kind, c_sky, surfaces, c0, inv_vs, inv_as, f_max, vb, dd, u, pc)
+                _hold(u, u_prev, um, extrapolate and k > 0, kind == FUZZY, f_max, pc)
+                # 3. metrics at t_k
+                _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc)
+            _sos_filter(sos_k, wk, ab, 0, aw, tmp, pc)
+            _sos_filter(sos_e, wp, ab, 1, aw, tmp, pc)
+            _sos_filter(sos_e, wr, ab, 2, aw, tmp, pc)
+            _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc)
+            if record and k % rec_stride == 0:
+                _record_row(rec[k // rec_stride], x, F, u, zk, tr, rv, vb, dd, ext, ab, aw,
+                            mode, corner, liftoff, eta_m, eta_g)
+            # 4. exact update to x_k+1
+            if sym_ok:
+                _road_increment(gr0_m, gr1_m, gc_m, zk, zk1, rinc)
+                _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc)
+            if n_air > 0 or not sym_ok:
+                if not liftoff:
+                    for p in range(pc):
+                        mode[p] = 0
+                _plant_dense(x, xn, F, um, mode, sym_ok, phi_m, gu_m, gr0_m, gr1_m, gc_m,
+                             zk, zk1, pc)
+            _lag(F, um, lag_decay, lag_gain, pc)
+            # 5. divergence: flag, freeze, never raise
+            if _check(xn, F, ok, pc) > 0:
+                for p in range(pc):
+                    if ok[p] == 0.0 and alive[p] != 0.0:
+                        alive[p] = 0.0
+                        diverged_out[c0 + p] = 1
+                        div_step_out[c0 + p] = k
+                        n_dead += 1
+            if n_dead > 0:
+                _freeze(alive, xn, F, u_prev, wk, wp, wr, pc)
+            x, xn = xn, x
+
+        if n_steps > 0:
+            scale = dt / seg_dt[cur_seg]
+            for p in range(pc):
+                pint_out[c0 + p, cur_seg] = seg_acc[p] * scale
+        for j in range(N_ACC):
+            for p in range(pc):
+                acc_out[c0 + p, j] = acc[j, p]
+
+
+@nb.njit(**_JIT)
+def _record_row(row, x, F, u, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, liftoff,
+                eta_m, eta_g):  # pragma: no cover - compiled
+    """Write candidate 0's signals at t_k into ``row`` (order of :data:`SIGNAL_NAMES`)."""
+    row[0] = x[0, 0]
+    row[1] = x[1, 0]
+    row[2] = x[8, 0]
+    row[3] = x[4, 0]
+    row[4] = x[5, 0]
+    row[5] = x[11, 0]
+    row[6] = ab[0, 0]
+    row[7] = ab[1, 0]
+    row[8] = ab[2, 0]
+    row[9] = aw[0, 0]
+    row[10] = aw[1, 0]
+    row[11] = aw[2, 0]
+    pm = 0.0
+    pe = 0.0
+    for i in range(4):
+        ws = 2 if i < 2 else 3
+        wa = 9 if i < 2 else 10
+        sg = 1.0 if i % 2 == 0 else -1.0
+        b = _NB + _NC * i
+        zw = x[ws, 0] + sg * x[wa, 0]
+        pw = F[i, 0] * rv[i, 0]
+        e = ext[i, 0]
+        fd = -corner[5, i] if (liftoff and e > corner[6, i]) else -corner[4, i] * e
+        row[b + 0] = zk[i]
+        row[b + 1] = zw
+        row[b + 2] = x[ws + 4, 0] + sg * x[wa + 3, 0]
+        row[b + 3] = tr[i, 0] + zw
+        row[b + 4] = vb[i, 0]
+        row[b + 5] = dd[i, 0]
+        row[b + 6] = tr[i, 0]
+        row[b + 7] = F[i, 0]
+        row[b + 8] = u[i, 0]
+        row[b + 9] = pw
+        row[b + 10] = fd
+        row[b + 11] = corner[5, i] + fd
+        pm += pw
+        pe += pw / eta_m if pw > 0.0 else pw * eta_g
+    row[_NT0] = pm
+    row[_NT0 + 1] = pe
+    row[_NT0 + 2] = 1.0 if mode[0] != 0 else 0.0

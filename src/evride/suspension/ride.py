@@ -1,0 +1,605 @@
+"""Public ride-simulation API: prepare once per cycle, evaluate batches of controllers.
+
+>>> from evride import cycles
+>>> from evride.params import get_parameter_set
+>>> from evride.suspension import prepare_ride, run_ride_batch, controller_from_name
+>>> params = get_parameter_set("paper")
+>>> setup = prepare_ride(cycles.load("udds").head(20), params, seed=1)
+>>> m = run_ride_batch(setup, controller_from_name("skyhook", params, size=2))
+>>> m.ride_index_m_s2.shape
+(2,)
+
+:func:`prepare_ride` does everything that does not depend on the controller (road, wheel inputs,
+exact discretisation of the active and passive cars for every tyre-contact mode, ISO filter
+coefficients, cycle-interval index) and returns a picklable :class:`RideSetup` that can be
+shipped to workers once. :func:`run_ride_batch` streams the metrics of P candidates
+(:class:`RideMetrics`); :func:`run_ride_single` records decimated time series of one
+(:class:`RideSeries`) through the same kernel code path.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numba
+import numpy as np
+
+from ..comfort import ride_index, weighting_sos
+from ..control.base import CONTROLLER_NAMES, FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from ..cycles import DriveCycle
+from ..errors import ParameterError
+from ..params import Parameters
+from .discretize import KernelMatrices, discretize, kernel_matrices, kernel_transform
+from .fullcar import FullCarModel
+from .kernel import (
+    ACC_AIRBORNE,
+    ACC_AW2,
+    ACC_E_CONSUMED,
+    ACC_E_ELECTRIC,
+    ACC_E_REGEN,
+    ACC_TRAVEL,
+    ACC_TYRE2,
+    CORNER_ROWS,
+    N_ACC,
+    SIGNAL_NAMES,
+    ride_kernel,
+)
+
+__all__ = [
+    "METRIC_KEYS",
+    "RideMetrics",
+    "RideSeries",
+    "RideSetup",
+    "compile_kernels",
+    "controller_from_name",
+    "prepare_ride",
+    "run_ride_batch",
+    "run_ride_single",
+]
+
+#: Keys of :meth:`RideMetrics.as_dict` (DESIGN §6 names first).
+METRIC_KEYS = (
+    "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm", "avg_power_consumed_w",
+    "avg_power_regenerated_w", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",
+    "airborne_fraction", "tyre_load_rms_N", "actuator_energy_mech_J",
+    "actuator_energy_electric_J", "diverged",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class _PlantArrays:
+    """Everything the kernel needs about one car (active or passive)."""
+
+    matrices: KernelMatrices
+    corner: np.ndarray   # (CORNER_ROWS, 4): x, y, k_s, c_s, k_t, F0, Δ0
+    body: np.ndarray     # (3,): m_s, I_y, I_x
+    x0: np.ndarray       # (18,) initial state, kernel coordinates
+
+
+@dataclass(frozen=True, eq=False)
+class RideSetup:
+    """Shared, read-only inputs of every ride evaluation on one cycle and road.
+
+    Plain numpy arrays and frozen dataclasses only, so it pickles (ship it to workers once).
+
+    Attributes
+    ----------
+    params : Parameters
+        The parameters it was prepared with.
+    cycle_name : str
+    dt_s : float
+        Simulation step (s).
+    time_s, speed_m_per_s : numpy.ndarray, shape (n + 1,)
+        Time grid and vehicle speed of the wheel inputs.
+    z_road_m : numpy.ndarray, shape (n + 1, 4)
+        Road elevation under FL, FR, RL, RR (m).
+    seg_index : numpy.ndarray of int64, shape (n,)
+        Drive-cycle interval of each step.
+    seg_duration_s : numpy.ndarray, shape (N − 1,)
+        Durations of the drive-cycle intervals (s).
+    sos_wk, sos_we : numpy.ndarray, shape (n_sections, 6)
+        ISO 2631-1 Wk and We filters at ``dt_s``.
+    active, passive : _PlantArrays
+        Discretised active and passive cars.
+    seed : int or None
+        Seed of the generated road (None when a profile or wheel inputs were given).
+    """
+
+    params: Parameters
+    cycle_name: str
+    dt_s: float
+    time_s: np.ndarray
+    speed_m_per_s: np.ndarray
+    z_road_m: np.ndarray
+    seg_index: np.ndarray
+    seg_duration_s: np.ndarray
+    sos_wk: np.ndarray
+    sos_we: np.ndarray
+    active: _PlantArrays
+    passive: _PlantArrays
+    seed: int | None = None
+
+    @property
+    def n_steps(self) -> int:
+        """Number of simulation steps n."""
+        return int(self.z_road_m.shape[0] - 1)
+
+    @property
+    def n_intervals(self) -> int:
+        """Number of drive-cycle intervals N − 1."""
+        return int(self.seg_duration_s.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        """Simulated time n·dt (s)."""
+        return self.n_steps * self.dt_s
+
+
+@dataclass(frozen=True, eq=False)
+class RideMetrics:
+    """Streaming ride metrics of P candidates (each field shape (P,) unless noted).
+
+    NaN for a diverged candidate (``diverged`` True), whose
+    ``actuator_electric_power_interval_W`` row is zero so that a battery run over the whole
+    batch stays finite (check ``diverged``).
+
+    Attributes
+    ----------
+    ride_index_m_s2 : numpy.ndarray
+        RI = sqrt(a_z² + (0.40·a_θ)² + (0.63·a_φ)²) over the whole cycle (Eqs. 15–16).
+    a_z_w_rms_m_s2, a_pitch_w_rms_rad_s2, a_roll_w_rms_rad_s2 : numpy.ndarray
+        Wk-weighted heave, We-weighted pitch and roll RMS accelerations.
+    max_travel_front_mm, max_travel_rear_mm : numpy.ndarray
+        max |z_s,i − z_u,i| over both corners of the axle and the cycle (mm).
+    avg_power_consumed_w, avg_power_regenerated_w : numpy.ndarray
+        Time averages of Σ_i max(P_a,i, 0) and Σ_i max(−P_a,i, 0), P_a,i = F_i(ż_s,i − ż_u,i)
+        (Eq. 13, mechanical, both ≥ 0).
+    actuator_energy_mech_J, actuator_energy_electric_J : numpy.ndarray
+        Net mechanical energy Σ P_a dt and electric energy (P/η_m when P > 0, P·η_g when
+        P < 0, per actuator), + drawn.
+    airborne_fraction : numpy.ndarray
+        Fraction of steps with at least one wheel off the ground (with
+        ``tyre_liftoff`` off: with at least one tyre in tension).
+    tyre_load_rms_N : numpy.ndarray
+        RMS over time and the four wheels of the dynamic tyre load (deviation from static).
+    diverged : numpy.ndarray of bool
+    divergence_time_s : numpy.ndarray
+        Time at which a candidate diverged (NaN if it did not).
+    actuator_electric_power_interval_W : numpy.ndarray, shape (P, N − 1)
+        Mean actuator electric power of each drive-cycle interval (W, + drawn from the
+        battery); energy-exact: Σ mean·Δt = actuator_energy_electric_J.
+    """
+
+    ride_index_m_s2: np.ndarray
+    a_z_w_rms_m_s2: np.ndarray
+    a_pitch_w_rms_rad_s2: np.ndarray
+    a_roll_w_rms_rad_s2: np.ndarray
+    max_travel_front_mm: np.ndarray
+    max_travel_rear_mm: np.ndarray
+    avg_power_consumed_w: np.ndarray
+    avg_power_regenerated_w: np.ndarray
+    actuator_energy_mech_J: np.ndarray
+    actuator_energy_electric_J: np.ndarray
+    airborne_fraction: np.ndarray
+    tyre_load_rms_N: np.ndarray
+    diverged: np.ndarray
+    divergence_time_s: np.ndarray
+    actuator_electric_power_interval_W: np.ndarray = field(repr=False)
+
+    @property
+    def size(self) -> int:
+        """Number of candidates P."""
+        return int(self.ride_index_m_s2.shape[0])
+
+    def as_dict(self, i: int = 0) -> dict[str, float | bool]:
+        """Scalar metrics of candidate ``i`` under the CLI/JSON keys (:data:`METRIC_KEYS`)."""
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not (
+            -self.size <= i < self.size
+        ):
+            raise ParameterError(f"candidate index {i!r} must be an integer in [0, {self.size})")
+        out: dict[str, float | bool] = {}
+        for key in METRIC_KEYS:
+            v = getattr(self, key)[i]
+            out[key] = bool(v) if key == "diverged" else float(v)
+        return out
+
+    def to_records(self) -> list[dict[str, float | bool]]:
+        """:meth:`as_dict` of every candidate."""
+        return [self.as_dict(i) for i in range(self.size)]
+
+
+@dataclass(frozen=True, eq=False)
+class RideSeries:
+    """Decimated time series of one ride (single-run mode).
+
+    Attributes
+    ----------
+    time_s : numpy.ndarray, shape (n_rec,)
+    signals : dict of str to numpy.ndarray
+        Unit-suffixed signals (``z_body_m``, ``a_body_z_m_s2``, ``aw_body_z_m_s2``,
+        ``travel_FL_m``, ``force_FL_N``, ``tyre_force_FL_N`` (dynamic, + up on the wheel),
+        ``tyre_load_FL_N`` (total, ≥ 0 with lift-off), ``power_actuator_electric_W``,
+        ``speed_m_per_s``, …), sampled every ``output_dt_s``.
+    metrics : RideMetrics
+        Streaming metrics of the run (size 1), over every step, not only the recorded ones.
+    output_dt_s : float
+    """
+
+    time_s: np.ndarray
+    signals: dict[str, np.ndarray]
+    metrics: RideMetrics
+    output_dt_s: float
+
+    def to_dataframe(self) -> Any:
+        """The signals as a :class:`pandas.DataFrame` with a ``time_s`` column first."""
+        import pandas as pd
+
+        return pd.DataFrame({"time_s": self.time_s, **self.signals})
+
+
+# ------------------------------------------------------------------------------- preparation
+
+
+def _plant_arrays(params: Parameters, active: bool, z0: np.ndarray) -> _PlantArrays:
+    susp = params.suspension
+    model = FullCarModel.from_params(susp, active)
+    mats = kernel_matrices(discretize(model, params.simulation.dt_s, liftoff=susp.tyre_liftoff))
+    corner = np.ascontiguousarray(np.stack([
+        model.corner_x_m, model.corner_y_m, model.spring_N_per_m, model.damper_Ns_per_m,
+        model.tyre_N_per_m, model.static_tyre_load_N, model.static_tyre_deflection_m,
+    ]))
+    if corner.shape != (CORNER_ROWS, 4):  # pragma: no cover - internal consistency
+        raise RuntimeError("corner property layout out of date with the kernel")
+    body = np.array([model.sprung_mass_kg, model.pitch_inertia_kg_m2, model.roll_inertia_kg_m2])
+    # Start at rest in static equilibrium on the first road sample (zero with stops "zero").
+    q0 = model.static_equilibrium(z0)
+    x0 = np.zeros(18)
+    x0[:14] = np.linalg.solve(kernel_transform(), np.concatenate([q0, np.zeros(7)]))
+    return _PlantArrays(matrices=mats, corner=corner, body=body, x0=x0)
+
+
+def prepare_ride(
+    cycle: DriveCycle,
+    params: Parameters,
+    *,
+    seed: int | None = 1,
+    profile: Any = None,
+    wheel_inputs: Any = None,
+) -> RideSetup:
+    """Prepare everything shared by the candidates of one cycle and road.
+
+    Parameters
+    ----------
+    cycle : DriveCycle
+        Drive cycle (its intervals define the actuator-power hand-over to the battery).
+    params : Parameters
+        ``road`` (ISO class, stop handling), ``suspension``, ``simulation.dt_s``.
+    seed : int, optional
+        Seed of ``numpy.random.default_rng`` for the ISO 8608 road (ignored when ``profile``
+        or ``wheel_inputs`` is given).
+    profile : evride.road.RoadProfile, optional
+        Use this road instead of generating one.
+    wheel_inputs : evride.road.WheelInputs, optional
+        Use these wheel inputs (at ``params.simulation.dt_s``) as they are.
+
+    Returns
+    -------
+    RideSetup
+
+    Raises
+    ------
+    ParameterError
+        Bad cycle/params types, or wheel inputs of the wrong shape, step or length.
+    """
+    from .. import road as _road
+
+    if not isinstance(cycle, DriveCycle):
+        raise ParameterError(f"prepare_ride: cycle must be a DriveCycle, got {type(cycle)}")
+    if not isinstance(params, Parameters):
+        raise ParameterError(f"prepare_ride: params must be Parameters, got {type(params)}")
+    dt = params.simulation.dt_s
+    susp = params.suspension
+    rp = params.road
+    if wheel_inputs is None:
+        if profile is None:
+            if seed is not None and (isinstance(seed, bool) or not isinstance(
+                    seed, (int, np.integer))):
+                raise ParameterError(f"seed={seed!r} must be an integer")
+            profile = _road.make_profile_for_cycle(cycle, rp, np.random.default_rng(seed),
+                                                   susp.wheelbase_m)
+        else:
+            seed = None
+        wheel_inputs = _road.wheel_inputs(cycle, profile, dt, susp.wheelbase_m,
+                                          rp.stop_handling, rp.stop_speed_threshold_m_per_s)
+    else:
+        seed = None
+    t, v, z = _check_wheel_inputs(wheel_inputs, dt, cycle)
+
+    tc = cycle.time_s - cycle.time_s[0]
+    seg_dt = np.ascontiguousarray(np.diff(tc))
+    seg = np.searchsorted(tc, t[:-1] + 1e-9 * dt, side="right") - 1
+    seg_index = np.ascontiguousarray(np.clip(seg, 0, seg_dt.size - 1).astype(np.int64))
+    return RideSetup(
+        params=params, cycle_name=cycle.name, dt_s=float(dt), time_s=t, speed_m_per_s=v,
+        z_road_m=z, seg_index=seg_index, seg_duration_s=seg_dt,
+        sos_wk=np.ascontiguousarray(weighting_sos("Wk", dt), dtype=np.float64),
+        sos_we=np.ascontiguousarray(weighting_sos("We", dt), dtype=np.float64),
+        active=_plant_arrays(params, True, z[0]), passive=_plant_arrays(params, False, z[0]),
+        seed=None if seed is None else int(seed),
+    )
+
+
+def _check_wheel_inputs(wi: Any, dt: float, cycle: DriveCycle
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    try:
+        t = np.ascontiguousarray(wi.time_s, dtype=np.float64)
+        v = np.ascontiguousarray(wi.speed_m_per_s, dtype=np.float64)
+        z = np.ascontiguousarray(wi.z_m, dtype=np.float64)
+    except AttributeError as exc:
+        raise ParameterError(
+            f"wheel_inputs must have time_s, speed_m_per_s and z_m (a WheelInputs): {exc}"
+        ) from None
+    n = t.size
+    if n < 2 or z.shape != (n, 4) or v.shape != (n,):
+        raise ParameterError(
+            f"wheel_inputs: z_m shape {z.shape} and speed shape {v.shape} must be (n, 4) and "
+            f"(n,) with n = {n} >= 2 time samples"
+        )
+    if not (np.all(np.isfinite(z)) and np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+        raise ParameterError("wheel_inputs must contain only finite values")
+    steps = np.diff(t)
+    if np.max(np.abs(steps - dt)) > 1e-9 * max(1.0, float(t[-1])):
+        raise ParameterError(
+            f"wheel_inputs step {float(steps.mean()):g} s differs from params.simulation.dt_s"
+            f"={dt:g} s"
+        )
+    if t[-1] > cycle.duration_s + 1e-9 or abs(t[0]) > 1e-12:
+        raise ParameterError(
+            f"wheel_inputs span [{t[0]:g}, {t[-1]:g}] s must start at 0 and lie within the "
+            f"cycle's {cycle.duration_s:g} s"
+        )
+    return t, v, z.copy()
+
+
+# ------------------------------------------------------------------------------- evaluation
+
+
+def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
+    if chunk_size is None:
+        threads = max(1, numba.get_num_threads())
+        # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
+        # then stay in L1/L2), rounded up to whole AVX vectors of 4.
+        size = min(128, -(-n // threads))
+        size = max(1, 4 * -(-size // 4)) if size > 4 else size
+    else:
+        if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
+            chunk_size < 1
+        ):
+            raise ParameterError(f"chunk_size={chunk_size!r} must be an integer >= 1")
+        size = int(chunk_size)
+    return np.ascontiguousarray(np.append(np.arange(0, n, size), n).astype(np.int64))
+
+
+def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: int | None
+         ) -> tuple[RideMetrics, np.ndarray]:
+    if not isinstance(setup, RideSetup):
+        raise ParameterError(f"expected a RideSetup (from prepare_ride), got {type(setup)}")
+    if not isinstance(batch, ControllerBatch):
+        raise ParameterError(f"expected a ControllerBatch, got {type(batch)}")
+    P = batch.size
+    if P < 1:
+        raise ParameterError("ControllerBatch is empty: need at least one candidate")
+    kind = int(batch.kind)
+    plant = setup.passive if kind == PASSIVE else setup.active
+    mats = plant.matrices
+    susp = setup.params.suspension
+    if kind == FUZZY:
+        surfaces = batch.surfaces
+        if surfaces.shape[1] < 2:
+            raise ParameterError(
+                f"fuzzy ControllerBatch surfaces shape {surfaces.shape} must be (P, n, n), n >= 2"
+            )
+        inv_vs = 1.0 / float(batch.velocity_scale_m_per_s)
+        inv_as = 1.0 / float(batch.acceleration_scale_m_per_s2)
+        f_max = float(batch.max_force_N)
+        for name, val in (("velocity_scale_m_per_s", batch.velocity_scale_m_per_s),
+                          ("acceleration_scale_m_per_s2", batch.acceleration_scale_m_per_s2),
+                          ("max_force_N", batch.max_force_N)):
+            if not (math.isfinite(val) and val > 0):
+                raise ParameterError(f"fuzzy ControllerBatch.{name}={val!r} must be > 0")
+        if not np.all(np.isfinite(surfaces)):
+            raise ParameterError("fuzzy ControllerBatch surfaces must be finite")
+    else:
+        surfaces = np.zeros((P, 1, 1))
+        inv_vs = inv_as = 1.0
+        f_max = 0.0
+    c_sky = np.ascontiguousarray(batch.skyhook_damping_Ns_per_m, dtype=np.float64)
+    if kind == SKYHOOK and not (np.all(np.isfinite(c_sky)) and np.all(c_sky >= 0)):
+        raise ParameterError(f"skyhook damping {c_sky.tolist()} N·s/m must be finite and >= 0")
+
+    n = setup.n_steps
+    n_rec = 0 if rec_stride <= 0 else (n - 1) // rec_stride + 1
+    rec = np.zeros((n_rec, len(SIGNAL_NAMES)))
+    acc = np.zeros((P, N_ACC))
+    pint = np.zeros((P, setup.n_intervals))
+    div = np.zeros(P, dtype=np.uint8)
+    div_step = np.full(P, -1, dtype=np.int64)
+    ride_kernel(
+        setup.z_road_m, setup.seg_index, setup.seg_duration_s, plant.x0,
+        bool(mats.symmetric), mats.phi_sym, mats.gam_sym, mats.phi_anti, mats.gam_anti,
+        mats.phi, mats.gamma_u, mats.gamma_r0, mats.gamma_r1, mats.gamma_c,
+        float(mats.lag_decay),
+        plant.corner, plant.body, setup.sos_wk, setup.sos_we,
+        kind, c_sky, np.ascontiguousarray(surfaces, dtype=np.float64), inv_vs, inv_as, f_max,
+        float(susp.actuator_efficiency_motoring), float(susp.actuator_efficiency_generating),
+        float(setup.dt_s), bool(setup.params.simulation.command_midstep_extrapolation),
+        bool(susp.tyre_liftoff),
+        _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,
+        acc, pint, div, div_step,
+    )
+    return _metrics(setup, acc, pint, div.astype(bool), div_step), rec
+
+
+def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.ndarray,
+             div_step: np.ndarray) -> RideMetrics:
+    n = max(setup.n_steps, 1)
+    dt = setup.dt_s
+    with np.errstate(invalid="ignore"):
+        az = np.sqrt(acc[:, ACC_AW2] / n)
+        ath = np.sqrt(acc[:, ACC_AW2 + 1] / n)
+        aph = np.sqrt(acc[:, ACC_AW2 + 2] / n)
+    vals = {
+        "ride_index_m_s2": np.asarray(ride_index(az, ath, aph), dtype=float).reshape(-1),
+        "a_z_w_rms_m_s2": az,
+        "a_pitch_w_rms_rad_s2": ath,
+        "a_roll_w_rms_rad_s2": aph,
+        "max_travel_front_mm": 1e3 * np.maximum(acc[:, ACC_TRAVEL], acc[:, ACC_TRAVEL + 1]),
+        "max_travel_rear_mm": 1e3 * np.maximum(acc[:, ACC_TRAVEL + 2], acc[:, ACC_TRAVEL + 3]),
+        "avg_power_consumed_w": acc[:, ACC_E_CONSUMED] / n,
+        "avg_power_regenerated_w": acc[:, ACC_E_REGEN] / n,
+        "actuator_energy_mech_J": (acc[:, ACC_E_CONSUMED] - acc[:, ACC_E_REGEN]) * dt,
+        "actuator_energy_electric_J": acc[:, ACC_E_ELECTRIC] * dt,
+        "airborne_fraction": acc[:, ACC_AIRBORNE] / n,
+        "tyre_load_rms_N": np.sqrt(acc[:, ACC_TYRE2] / (4 * n)),
+    }
+    for key in vals:
+        vals[key] = np.where(diverged, np.nan, vals[key])
+    pint = np.where(diverged[:, None], 0.0, pint)
+    return RideMetrics(
+        **vals, diverged=diverged,
+        divergence_time_s=np.where(diverged, div_step * dt + dt, np.nan),
+        actuator_electric_power_interval_W=pint,
+    )
+
+
+def run_ride_batch(setup: RideSetup, batch: ControllerBatch, *,
+                   chunk_size: int | None = None) -> RideMetrics:
+    """Streaming ride metrics of P candidate controllers (one compiled kernel call).
+
+    Parameters
+    ----------
+    setup : RideSetup
+        From :func:`prepare_ride`.
+    batch : ControllerBatch
+        P controllers of one kind; passive runs the nominal-spring car without actuators,
+        skyhook and fuzzy the active car.
+    chunk_size : int, optional
+        Candidates per parallel chunk (default: P split evenly over the numba threads, at
+        most 128). Results do not depend on it.
+
+    Returns
+    -------
+    RideMetrics
+        Fields of shape (P,); diverged candidates are flagged and get NaN, never an error.
+    """
+    return _run(setup, batch, 0, chunk_size)[0]
+
+
+def run_ride_single(setup: RideSetup, batch_of_one: ControllerBatch, *,
+                    output_dt_s: float | None = None) -> RideSeries:
+    """Time series of one controller, recorded every ``output_dt_s``.
+
+    Parameters
+    ----------
+    setup : RideSetup
+    batch_of_one : ControllerBatch
+        Exactly one controller.
+    output_dt_s : float, optional
+        Recording interval, a whole multiple of the step (default
+        ``params.simulation.output_dt_s``; ``setup.dt_s`` records every step).
+
+    Returns
+    -------
+    RideSeries
+    """
+    if not isinstance(batch_of_one, ControllerBatch) or batch_of_one.size != 1:
+        got = batch_of_one.size if isinstance(batch_of_one, ControllerBatch) else type(
+            batch_of_one)
+        raise ParameterError(f"run_ride_single needs a ControllerBatch of size 1, got {got}")
+    dt = setup.dt_s
+    out_dt = setup.params.simulation.output_dt_s if output_dt_s is None else output_dt_s
+    try:
+        ratio = float(out_dt) / dt
+    except (TypeError, ValueError):
+        raise ParameterError(f"output_dt_s={out_dt!r} must be a number of seconds") from None
+    stride = round(ratio) if math.isfinite(ratio) else 0
+    if stride < 1 or abs(ratio - stride) > 1e-9 * ratio:
+        raise ParameterError(
+            f"output_dt_s={out_dt!r} s must be a whole multiple (>= 1) of dt_s={dt:g} s"
+        )
+    metrics, rec = _run(setup, batch_of_one, stride, None)
+    idx = np.arange(rec.shape[0]) * stride
+    signals = {name: np.ascontiguousarray(rec[:, j]) for j, name in enumerate(SIGNAL_NAMES)}
+    signals["speed_m_per_s"] = setup.speed_m_per_s[idx].copy()
+    return RideSeries(time_s=setup.time_s[idx].copy(), signals=signals, metrics=metrics,
+                      output_dt_s=stride * dt)
+
+
+# ------------------------------------------------------------------------------- helpers
+
+
+def controller_from_name(name: str, params: Parameters, size: int = 1) -> ControllerBatch:
+    """A batch of ``size`` identical controllers by name, from ``params.control``.
+
+    Parameters
+    ----------
+    name : {"passive", "skyhook", "fuzzy"}
+        ``fuzzy`` is the non-optimised controller (``params.control.fuzzy_mf_*``).
+    params : Parameters
+    size : int
+        Batch size (>= 1).
+
+    Raises
+    ------
+    ParameterError
+        Unknown name (with close matches) or bad size.
+    """
+    key = str(name).strip().lower()
+    if key not in CONTROLLER_NAMES:
+        close = difflib.get_close_matches(key, CONTROLLER_NAMES, n=2)
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        raise ParameterError(
+            f"unknown controller {name!r}{hint}; allowed: {', '.join(CONTROLLER_NAMES)}"
+        )
+    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
+        raise ParameterError(f"size={size!r} must be an integer >= 1")
+    if key == "passive":
+        return ControllerBatch.passive(int(size))
+    if key == "skyhook":
+        return ControllerBatch.skyhook(np.full(int(size),
+                                               params.control.skyhook_damping_Ns_per_m))
+    from ..control.fuzzy import default_fuzzy_batch
+
+    one = default_fuzzy_batch(params.control)
+    return one if size == 1 else one.select(np.zeros(int(size), dtype=np.int64))
+
+
+def compile_kernels() -> float:
+    """Compile (or load from numba's cache) the ride kernel on tiny inputs.
+
+    Returns
+    -------
+    float
+        Seconds spent, i.e. the compile time on a cold cache and the load time on a warm one.
+    """
+    started = time.perf_counter()
+    params = Parameters()
+    dt = params.simulation.dt_s
+    n = 8
+    t = dt * np.arange(n)
+    cycle = DriveCycle(np.array([0.0, 1.0]), np.array([5.0, 5.0]), name="compile")
+    wi = _TinyInputs(t, np.full(n, 5.0), np.zeros((n, 4)))
+    setup = prepare_ride(cycle, params, wheel_inputs=wi)
+    run_ride_single(setup, ControllerBatch.skyhook(1000.0), output_dt_s=dt)
+    return time.perf_counter() - started
+
+
+@dataclass(frozen=True)
+class _TinyInputs:
+    time_s: np.ndarray
+    speed_m_per_s: np.ndarray
+    z_m: np.ndarray

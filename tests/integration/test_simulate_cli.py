@@ -1,0 +1,64 @@
+"""``evride simulate`` end to end: table, JSON, files, and one-line errors."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from evride.cli import main
+from evride.suspension import METRIC_KEYS
+
+
+def test_json_metrics(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = main(["simulate", "--cycle", "nedc", "--controller", "skyhook", "--duration", "60",
+               "--road-class", "c", "--seed", "3", "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert tuple(out) == METRIC_KEYS
+    assert out["diverged"] is False
+    assert 0.0 < out["ride_index_m_s2"] < 1.0
+    assert out["avg_power_consumed_w"] > 0.0
+
+
+def test_table_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out_dir = tmp_path / "run"
+    rc = main(["simulate", "--cycle", "udds", "--controller", "fuzzy", "--duration", "40",
+               "--stop-handling", "hold", "--dt", "0.001", "--out", str(out_dir)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "ride index RI" in text and "wrote 2 files" in text
+    files = sorted(p.name for p in out_dir.iterdir())
+    assert files == ["udds[:40s]_fuzzy_ride.csv", "udds[:40s]_fuzzy_summary.json"]
+    summary = json.loads((out_dir / files[1]).read_text())
+    assert summary["dt_s"] == 0.001 and summary["stop_handling"] == "hold"
+    assert summary["parameters"]["simulation"]["dt_s"] == 0.001
+    with (out_dir / files[0]).open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert {"time_s", "z_body_m", "travel_FL_m", "speed_m_per_s"} <= set(rows[0])
+    assert float(rows[1]["time_s"]) == pytest.approx(0.02)  # default output interval kept
+    assert len(rows) == 2000
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--controller", "lqr"], "invalid choice"),
+        (["--dt", "-0.002"], "must be a number > 0"),
+        (["--road-class", "Z", "--duration", "5"], "iso_class='Z'"),
+        (["--cycle", "nosuchcycle"], "nosuchcycle"),
+        (["--dt", "0.002", "--output-dt", "0.003", "--duration", "5"], "output_dt_s"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2(argv: list[str], message: str, tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    out_dir = tmp_path / "never"
+    with pytest.raises(SystemExit) as exc:
+        rc = main(["simulate", *argv, "--out", str(out_dir)])
+        raise SystemExit(rc)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out_dir.exists()
