@@ -99,6 +99,8 @@ def main() -> int:
     results: dict = {
         "benchmark": "bench_dask",
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        # the machine is shared: the load average says how much else was running
+        "load_average_start": list(os.getloadavg()),
         "machine": {"cpu": cpu_model(), "cores": os.cpu_count(),
                     "python": platform.python_version(), "evride": __version__},
         "cycle": label, "cycle_duration_s": cycle.duration_s, "population": pop,
@@ -137,6 +139,7 @@ def main() -> int:
     results["overhead_per_generation_s"] = {"workers": 2, "times_s": times,
                                             "median_s": statistics.median(times)}
 
+    results["load_average_end"] = list(os.getloadavg())
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
 
@@ -153,7 +156,8 @@ def main() -> int:
               f"{r['warm_up_s']:>8.1f}{r['bit_for_bit']!s:>9}")
     oh = results["overhead_per_generation_s"]["median_s"]
     print(f"per-generation overhead (null evaluator, 2 workers): {oh * 1e3:.1f} ms")
-    print(f"written {RESULTS.relative_to(ROOT.parent)}")
+    print(f"load average {results['load_average_start'][0]:.1f} -> "
+          f"{results['load_average_end'][0]:.1f}; written {RESULTS.relative_to(ROOT.parent)}")
     return 0
 
 

@@ -102,6 +102,7 @@ def main() -> int:
 
     from evride import __version__
 
+    load_start = list(os.getloadavg())
     runs = []
     for p in args.populations:
         cmd = [sys.executable, __file__, "--child", str(p), "--generations",
@@ -111,6 +112,9 @@ def main() -> int:
     results = {
         "benchmark": "bench_memory",
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        # the machine is shared: the load average says how much else was running
+        "load_average_start": load_start,
+        "load_average_end": list(os.getloadavg()),
         "machine": {"cpu": cpu_model(), "cores": os.cpu_count(),
                     "python": platform.python_version(), "evride": __version__},
         "cycle": "udds[:300s]" if args.quick else "wltc3b",
@@ -132,7 +136,8 @@ def main() -> int:
         print(f"{r['population']:>5}{r['n_evals']:>7}{r['rss_after_import_mb']:>15.0f}"
               f"{r['rss_after_prepare_mb']:>17.0f}{r['peak_rss_mb']:>9.0f}"
               f"{r['optimize_s']:>7.1f}  {verdict}")
-    print(f"written {RESULTS.relative_to(ROOT.parent)}")
+    print(f"load average {results['load_average_start'][0]:.1f} -> "
+          f"{results['load_average_end'][0]:.1f}; written {RESULTS.relative_to(ROOT.parent)}")
     return 0
 
 

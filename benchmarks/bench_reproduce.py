@@ -78,6 +78,7 @@ def main() -> int:
 
     from evride import __version__
 
+    load_start = list(os.getloadavg())
     runs: dict[str, dict] = {}
     with tempfile.TemporaryDirectory(prefix="evride-bench-") as tmp:
         tiny = Path(tmp) / "tiny20s.csv"
@@ -98,6 +99,9 @@ def main() -> int:
     results = {
         "benchmark": "bench_reproduce",
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        # the machine is shared: the load average says how much else was running
+        "load_average_start": load_start,
+        "load_average_end": list(os.getloadavg()),
         "machine": {"cpu": cpu_model(), "cores": os.cpu_count(),
                     "python": platform.python_version(), "evride": __version__},
         "targets_s": TARGETS_S,
@@ -123,11 +127,17 @@ def main() -> int:
         print(f"{label:<34}{r['wall_s']:>8.1f}  {verdict}")
     print(f"compile cost (cold - warm): {runs['cold']['compile_s']:.1f} s")
     for key in ("quick", "default"):
-        if key in runs:
-            per = {k: round(v, 1) for k, v in runs[key]["wall_time_s"].items()
-                   if isinstance(v, (int, float))}
-            print(f"{key}: per-cycle wall s {per}")
-    print(f"written {RESULTS.relative_to(ROOT.parent)}")
+        if key not in runs:
+            continue
+        parts = []
+        for name, v in runs[key]["wall_time_s"].items():
+            if isinstance(v, dict):
+                parts.append(name + " " + "/".join(f"{x:.1f}" for x in v.values()))
+            else:
+                parts.append(f"{name} {v:.1f}")
+        print(f"{key}: wall s per cycle (GA/final runs): {', '.join(parts)}")
+    print(f"load average {results['load_average_start'][0]:.1f} -> "
+          f"{results['load_average_end'][0]:.1f}; written {RESULTS.relative_to(ROOT.parent)}")
     return 0
 
 

@@ -17,7 +17,9 @@ from seed 1, the fuzzy controller with random valid genes (uniform in ``gene_bou
 * the throughput curve P = 1, 4, 16, 64, 128, 256 (and 512 with ``--full``);
 * the ``solve_ivp`` reference (:mod:`evride.suspension.reference`) with the same controller
   kind over short windows of the same cycle, extrapolated to the cycle; the speed ratio is
-  reference time per evaluation / kernel time per evaluation.
+  reference time per evaluation / kernel time per evaluation, in wall time and in process CPU
+  time (the CPU ratio counts both of the kernel's threads, and is the one to trust on a busy
+  machine).
 
 The reference is timed over windows that start at the middle of WLTC's four phases (low,
 medium, high, extra high); its cost per simulated second while moving is multiplied by the
@@ -96,16 +98,23 @@ def random_genes(rng: np.random.Generator, size: int) -> np.ndarray:
     return rng.uniform(lo, hi, size=(size, lo.size))
 
 
-def time_batch(setup, batch, repeats: int) -> list[float]:
-    """Wall times of ``repeats`` calls of ``run_ride_batch`` (after one warm-up call)."""
+def time_batch(setup, batch, repeats: int, cpu: list[float] | None = None) -> list[float]:
+    """Wall times of ``repeats`` calls of ``run_ride_batch`` (after one warm-up call).
+
+    If ``cpu`` is given, the process CPU time of each call (all threads) is appended to it:
+    on a shared machine CPU time is far less sensitive to other users than wall time.
+    """
     from evride.suspension import run_ride_batch
 
     run_ride_batch(setup, batch.select(slice(0, 1)))  # JIT/cache warm-up outside the timing
     times = []
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         run_ride_batch(setup, batch)
         times.append(time.perf_counter() - t0)
+        if cpu is not None:
+            cpu.append(time.process_time() - c0)
     return times
 
 
@@ -114,11 +123,13 @@ def reference_cost(cycle, params, batch_of_one, profile, window_s: float,
     """Reference wall time per simulated second over windows, and its cycle extrapolation."""
     from evride.suspension.reference import simulate_reference
 
-    wall, simulated, rhs = 0.0, 0.0, 0
+    wall, cpu, simulated, rhs = 0.0, 0.0, 0.0, 0
     per_window = []
     for start in starts:
+        c0 = time.process_time()
         res = simulate_reference(cycle, params, batch_of_one, profile, start + window_s,
                                  t_start=start, output_dt_s=DT_S)
+        cpu += time.process_time() - c0  # includes recording the outputs: slightly pessimistic
         wall += res.wall_time_s
         simulated += window_s
         rhs += res.n_rhs_evaluations
@@ -132,6 +143,8 @@ def reference_cost(cycle, params, batch_of_one, profile, window_s: float,
         "window_s": window_s,
         "windows": per_window,
         "wall_per_simulated_s": per_s,
+        "cpu_per_simulated_s": cpu / simulated,
+        "extrapolated_cycle_cpu_s": cpu / simulated * moving_s,
         "rhs_per_simulated_s": rhs / simulated,
         "moving_time_s": moving_s,
         "extrapolated_cycle_s": per_s * moving_s,
@@ -194,9 +207,11 @@ def main(argv: list[str] | None = None) -> int:
     results["fuzzy_batch_64_s"] = time.perf_counter() - t0
 
     print("P = 64 batched ...", flush=True)
-    t64 = time_batch(setup, batch64, repeats)
+    cpu64: list[float] = []
+    t64 = time_batch(setup, batch64, repeats, cpu64)
     med64 = statistics.median(t64)
     results["batch64"] = {"times_s": t64, "median_s": med64, "min_s": min(t64),
+                          "cpu_s": cpu64, "cpu_median_s": statistics.median(cpu64),
                           "evals_per_s": 64 / med64, "evals_per_s_best": 64 / min(t64)}
 
     # What one GA generation costs: the surfaces are compiled per candidate, then simulated.
@@ -235,6 +250,10 @@ def main(argv: list[str] | None = None) -> int:
     results["speedup_vs_reference_batched"] = ref["extrapolated_cycle_s"] / per_eval_kernel
     results["speedup_vs_reference_single"] = (ref["extrapolated_cycle_s"]
                                               / results["single"]["median_s"])
+    # CPU-time ratio: reference CPU per eval / kernel CPU per eval (all threads counted, so
+    # this credits the kernel nothing for using both cores).
+    results["speedup_vs_reference_cpu"] = (ref["extrapolated_cycle_cpu_s"]
+                                           / (results["batch64"]["cpu_median_s"] / 64))
     results["targets"] = {
         "evals_per_s_batched": TARGET_EVALS_PER_S,
         "evals_per_s_met": results["batch64"]["evals_per_s"] >= TARGET_EVALS_PER_S,
@@ -275,6 +294,9 @@ def print_table(r: dict) -> None:
         ("reference extrapolated to cycle, s", r["reference"]["extrapolated_cycle_s"]),
         ("speed-up per eval (P=64 batched)", r["speedup_vs_reference_batched"]),
         ("speed-up per eval (P=1)", r["speedup_vs_reference_single"]),
+        ("speed-up per eval, CPU time (P=64)", r["speedup_vs_reference_cpu"]),
+        ("kernel CPU per eval P=64, s", r["batch64"]["cpu_median_s"] / 64),
+        ("reference CPU per simulated s, s", r["reference"]["cpu_per_simulated_s"]),
     ]
     if "batch64_surface101" in r:
         rows.append(("evals/s P=64, 101-point surfaces", r["batch64_surface101"]["evals_per_s"]))

@@ -1,5 +1,13 @@
 """Parameter sweeps: many simulations or GA optimisations, one table (``evride sweep``).
 
+Command line::
+
+    evride sweep --config sweep.toml [--out DIR] [--dask-workers N | --scheduler ADDR] [--quiet]
+
+writes into ``DIR`` (default ``sweep-<config stem>/``); ``--dask-workers N`` runs the points on a
+local cluster of N worker processes, ``--scheduler tcp://HOST:PORT`` on an existing cluster.
+From Python: ``run_sweep(load_sweep("sweep.toml"), "out")``.
+
 A sweep file is TOML::
 
     base = "paper"               # parameter set the sweep starts from (default "paper")

@@ -97,13 +97,22 @@ def test_population_equals_in_process(cluster: Any, evaluator: StudyEvaluator,
     assert len(ex.generation_wall_s) == 2
 
 
-def test_default_chunks_one_per_worker(cluster: Any, evaluator: StudyEvaluator,
-                                       genes: np.ndarray, in_process: dict) -> None:
-    with DaskExecutor(evaluator, scheduler=cluster.scheduler_address) as ex:
-        assert ex.n_threads == N_WORKERS
-        assert ex._chunks(8) == [(0, 4), (4, 8)]
-        assert ex._chunks(3) == [(0, 2), (2, 3)]
-        _assert_same(ex.evaluate(genes), in_process)
+def test_default_chunks_one_per_worker_with_given_client(
+        cluster: Any, evaluator: StudyEvaluator, genes: np.ndarray, in_process: dict) -> None:
+    from distributed import Client
+
+    with Client(cluster.scheduler_address, set_as_default=False) as client:
+        with DaskExecutor(evaluator, client=client) as ex:
+            assert ex.n_threads == N_WORKERS
+            assert ex._chunks(8) == [(0, 4), (4, 8)]
+            assert ex._chunks(3) == [(0, 2), (2, 3)]
+            _assert_same(ex.evaluate(genes), in_process)
+            key = ex._future.key
+        # a client passed in stays open; the scattered evaluator is released
+        assert client.status == "running"
+        _wait_for(lambda: key not in client.who_has())
+        with pytest.raises(ParameterError, match="not several"):
+            DaskExecutor(evaluator, client=client, n_workers=1)
 
 
 def test_ga_on_cluster_equals_in_process(cluster: Any, evaluator: StudyEvaluator,

@@ -234,8 +234,11 @@ class DaskExecutor:
         Address ``'tcp://HOST:PORT'`` of a running Dask scheduler.
     n_workers : int, optional
         Start a :class:`~distributed.LocalCluster` of this many single-threaded worker
-        processes, closed by :meth:`close`. With neither ``scheduler`` nor ``n_workers``, one
-        worker per CPU core.
+        processes, closed by :meth:`close`. With none of ``scheduler``, ``n_workers`` and
+        ``client``, one worker per CPU core.
+    client : distributed.Client, optional
+        Use this connected client (e.g. one cluster shared by the GAs of several cycles); it is
+        left open by :meth:`close`.
     chunk_size : int, optional
         Candidates per task. Default: the population split evenly over the worker threads
         (one chunk per thread and generation: the fewest transfers and kernel calls).
@@ -259,9 +262,9 @@ class DaskExecutor:
     """
 
     def __init__(self, evaluator: Any, *, scheduler: str | None = None,
-                 n_workers: int | None = None, chunk_size: int | None = None,
-                 retries: int = 2, numba_threads: int | None = 1,
-                 connect_timeout_s: float = 10.0) -> None:
+                 n_workers: int | None = None, client: Client | None = None,
+                 chunk_size: int | None = None, retries: int = 2,
+                 numba_threads: int | None = 1, connect_timeout_s: float = 10.0) -> None:
         if not callable(getattr(evaluator, "evaluate_genes", None)):
             raise ParameterError(
                 f"DaskExecutor: evaluator of type {type(evaluator).__name__} has no "
@@ -283,7 +286,13 @@ class DaskExecutor:
         self._future: Future | None = None
         self._client: Client | None = None
         self._cluster: LocalCluster | None = None
-        self._client, self._cluster = _connect(scheduler, n_workers, connect_timeout_s)
+        self._own_client = client is None
+        if client is not None:
+            if scheduler is not None or n_workers is not None:
+                raise ParameterError("give client, scheduler or n_workers, not several")
+            self._client = client
+        else:
+            self._client, self._cluster = _connect(scheduler, n_workers, connect_timeout_s)
 
     # -- lifecycle ------------------------------------------------------------------------
     @property
@@ -294,9 +303,14 @@ class DaskExecutor:
         return self._client
 
     def close(self) -> None:
-        """Release the scattered evaluator, close the client and any cluster started here."""
+        """Release the scattered evaluator, close the client and any cluster started here.
+
+        A client passed in is left open.
+        """
         client, cluster = self._client, self._cluster
         self._client = self._cluster = None
+        if not self._own_client:
+            client = None
         if self._future is not None:
             future, self._future = self._future, None
             try:

@@ -172,9 +172,8 @@ def _command(kind, c_sky, surfaces, c0, inv_vs, inv_as, f_max, vb, dd, u, pc):  
             surf = surfaces[c0 + p]
             for i in range(4):
                 # Clipped here without branches (min/max), so the clipping branches inside
-                # surface_lookup are never taken and always predicted: on real, often
-                # saturated inputs this halves the cost of a lookup. NaN cannot reach it
-                # (diverged states are zeroed) and would stay NaN through min/max anyway.
+                # surface_lookup are never taken and stay predictable on often-saturated
+                # inputs. Diverged states are zeroed, so no NaN reaches the lookup.
                 d = min(max(vb[i, p] * inv_vs, -1.0), 1.0)
                 a = min(max(dd[i, p] * inv_as, -1.0), 1.0)
                 u[i, p] = -f_max * surface_lookup(surf, d, a)
