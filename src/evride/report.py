@@ -386,8 +386,9 @@ def _figure_builders(results_dir: Path, summary: Mapping[str, Any]
 
     x = np.linspace(-1.0, 1.0, 401)
     default_bp = np.asarray(res[cycles[0]]["ga"]["default_breakpoints"], dtype=float)
-    n_surface = int(summary["settings"].get("params", {}).get("control", {})
-                    .get("fuzzy_surface_points", 101))
+    # plot resolution of the control surfaces (direct inference), independent of the kernel's
+    # table size ``control.fuzzy_surface_points``
+    n_surface = 201
 
     def fig04() -> Any:
         cols = ["time_s", "speed_m_per_s", "road_FL_m", "road_RL_m"]

@@ -374,7 +374,6 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
         # the road or the physics of the two paths differ, which would make Table 5 mix them.
         logger.warning("%s: J of the final optimised run %.8f differs from the GA's best %.8f",
                        name, j_final, float(opt.best_J))
-    n_grid = params.control.fuzzy_surface_points
     stats = cycle.stats().as_dict()
     res = {
         "cycle": {**stats, "source": cycle.source},
@@ -388,8 +387,8 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
             "best_genes": best_genes.tolist(),
             "default_genes": default_genes.tolist(),
             # as the kernel used them: input breakpoints rounded to the surface grid
-            "best_breakpoints": fuzzy.decode_genes(best_genes, n_grid)[0].tolist(),
-            "default_breakpoints": fuzzy.decode_genes(default_genes, n_grid)[0].tolist(),
+            "best_breakpoints": fuzzy.decode_genes(best_genes)[0].tolist(),
+            "default_breakpoints": fuzzy.decode_genes(default_genes)[0].tolist(),
             "final_population_J": pop_J.tolist(),
             "n_generations": len(hist),
             "n_evals": int(hist["n_evals"].iloc[-1]) if "n_evals" in hist and len(hist) else 0,

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
-from evride.control import FUZZY, fuzzy
+from evride.control import FUZZY, ControllerBatch, fuzzy
 from evride.control.stability import (
     corner_effective_mass_kg,
     corner_mobility_matrix,
     loop_gain,
+    max_acceleration_slope,
+    table_slopes,
 )
 from evride.errors import ParameterError
 from evride.params import ControlParams, SuspensionParams
@@ -208,22 +208,17 @@ def test_genes_errors():
         fuzzy.encode_breakpoints(narrow)
 
 
-def test_snapping_puts_input_breakpoints_on_grid_nodes():
+def test_decode_genes_no_longer_rounds():
+    # The tables follow the breakpoints exactly: grid_points is accepted and ignored.
     rng = np.random.default_rng(4)
     genes = rng.uniform(0, 1, (50, 15))
-    n = 561
-    raw = fuzzy.decode_genes(genes)
-    bp = fuzzy.decode_genes(genes, n)
-    nodes = (bp[:, :2] + 1.0) * (n - 1) / 2
-    assert np.allclose(nodes, np.round(nodes), atol=1e-9)
-    assert np.max(np.abs(bp[:, :2] - raw[:, :2])) <= 1.0 / (n - 1) + 1e-15
-    assert np.array_equal(bp[:, 2], raw[:, 2])
-    with pytest.raises(ParameterError, match="too coarse"):
-        fuzzy.snap_to_grid(np.stack([[-0.9, -0.8, 0.0, 0.5, 0.75], P0, P0]), 11)
+    assert np.array_equal(fuzzy.decode_genes(genes, 561), fuzzy.decode_genes(genes))
+    assert np.array_equal(fuzzy.FuzzyController.from_genes(genes[0]).breakpoints,
+                          fuzzy.decode_genes(genes[0])[0])
 
 
-# --- surfaces, lookup, batches -----------------------------------------------------------------
-def test_control_surface_layout_and_lookup_at_nodes():
+# --- uniform-grid surfaces (plots), batches ------------------------------------------------------
+def test_control_surface_layout():
     rng = np.random.default_rng(5)
     bps = fuzzy.decode_genes(rng.uniform(0, 1, (3, 15)))
     n = 41
@@ -233,52 +228,71 @@ def test_control_surface_layout_and_lookup_at_nodes():
     for p in range(3):
         direct = fuzzy.mamdani(grid[:, None], grid[None, :], bps[p])
         assert np.allclose(s[p], direct, atol=1e-14)  # surfaces[p, i, j] = u(grid[i], grid[j])
-        x = np.repeat(grid, n)
-        y = np.tile(grid, n)
-        assert np.allclose(fuzzy.interpolate_surface(s[p], x, y), direct.ravel(), atol=1e-14)
-
-
-def test_surface_lookup_is_bilinear_with_clipping_and_nan():
-    n = 11
-    grid = np.linspace(-1, 1, n)
-    f = 0.3 + 0.7 * grid[:, None] - 0.2 * grid[None, :] + 0.5 * grid[:, None] * grid[None, :]
-    rng = np.random.default_rng(6)
-    x, y = rng.uniform(-1, 1, (2, 1000))
-    expected = 0.3 + 0.7 * x - 0.2 * y + 0.5 * x * y  # bilinear functions are reproduced exactly
-    assert np.allclose(fuzzy.interpolate_surface(f, x, y), expected, atol=1e-13)
-    assert fuzzy.surface_lookup(f, 5.0, -5.0) == pytest.approx(f[-1, 0])
-    assert fuzzy.surface_lookup(f, 1.0, 1.0) == pytest.approx(f[-1, -1])
-    assert np.isnan(fuzzy.surface_lookup(f, np.nan, 0.0))
-
-
-def test_control_surfaces_fast_enough_for_the_ga():
-    rng = np.random.default_rng(7)
-    bps = fuzzy.decode_genes(rng.uniform(0, 1, (64, 15)))
-    fuzzy.control_surfaces(bps[:1], 11)  # compile / load the cache outside the timing
-    t0 = time.perf_counter()
-    fuzzy.control_surfaces(bps, 101)
-    assert time.perf_counter() - t0 < 1.0  # measured ~0.05 s on one core
+    ctrl = fuzzy.FuzzyController(bps[1])
+    assert np.array_equal(ctrl.surface(n), s[1])
+    assert ctrl.surface().shape == (101, 101)
 
 
 def test_fuzzy_batch_and_default_batch():
-    control = ControlParams(fuzzy_surface_points=81)
+    control = ControlParams(fuzzy_surface_points=17)
     rng = np.random.default_rng(8)
     genes = rng.uniform(0, 1, (4, 15))
     batch = fuzzy.fuzzy_batch(genes, control)
     assert batch.kind == FUZZY and batch.size == 4
-    assert batch.surfaces.shape == (4, 81, 81)
+    assert batch.surfaces.shape == (4, fuzzy.TABLE_ROWS, 2 * 17 * 17)
     assert batch.max_force_N == control.fuzzy_max_force_N
     assert batch.velocity_scale_m_per_s == control.fuzzy_velocity_scale_m_per_s
     assert batch.acceleration_scale_m_per_s2 == control.fuzzy_acceleration_scale_m_per_s2
     assert np.array_equal(batch.genes, genes)
     ctrl = fuzzy.FuzzyController.from_genes(genes[2], control)
-    assert np.allclose(batch.surfaces[2], ctrl.surface(), atol=1e-14)
+    assert np.array_equal(batch.surfaces[2], ctrl.tables())
+    assert np.array_equal(batch.select(2).surfaces[0], ctrl.tables())
     default = fuzzy.default_fuzzy_batch(control)
     assert default.size == 1
     assert np.allclose(default.genes, fuzzy.default_genes(), atol=1e-12)
-    assert np.allclose(default.surfaces[0], fuzzy.FuzzyController(control=control).surface())
+    assert np.array_equal(default.surfaces[0], fuzzy.FuzzyController(control=control).tables())
+    assert np.array_equal(fuzzy.default_fuzzy_batch(ControlParams()).surfaces,
+                          fuzzy.control_tables(BP0, 33))  # default m = 33
     with pytest.raises(ParameterError, match="ControlParams"):
         fuzzy.fuzzy_batch(genes, {"fuzzy_max_force_N": 1.0})
+
+
+def test_table_layout_checks():
+    good = fuzzy.control_tables(BP0, 5)
+    assert ControllerBatch(FUZZY, np.zeros(1), good).surfaces.shape == (1, 37, 50)
+    for bad in (np.zeros((1, 41, 41)), np.zeros((1, 37, 2 * 36)), np.zeros((1, 37, 18)),
+                np.zeros((37,))):
+        with pytest.raises(ParameterError, match="must be"):
+            fuzzy.table_points(bad)
+    with pytest.raises(ParameterError, match="3-D with P = 1"):
+        ControllerBatch(FUZZY, np.zeros(1), np.zeros((2, 37, 50)))
+    assert ControllerBatch.passive(3).surfaces.shape == (3, 1, 1)  # other kinds: placeholder
+
+
+def test_tabulate_and_scale_tables():
+    rng = np.random.default_rng(26)
+    bp = fuzzy.decode_genes(rng.uniform(0, 1, 15))[0]
+    x, y = rng.uniform(-1.0, 1.0, (2, 2000))
+    lin = fuzzy.tabulate(lambda d, dd: 0.2 - dd + 0.3 * d, bp, 9)
+    assert lin.shape == (37, 2 * 81)
+    assert np.allclose(fuzzy.interpolate_surface(lin, x, y), 0.2 - y + 0.3 * x, atol=1e-14)
+    const = fuzzy.tabulate(lambda d, dd: 0.5, bp, 5)
+    assert np.allclose(fuzzy.interpolate_surface(const, x, y), 0.5, atol=1e-15)
+    tables = fuzzy.control_tables(bp, 9)
+    small = fuzzy.scale_tables(tables, 1e-4)
+    assert np.array_equal(small[:, 0], tables[:, 0])  # breakpoints untouched
+    base = fuzzy.interpolate_surface(tables[0], x, y)
+    assert np.allclose(fuzzy.interpolate_surface(small[0], x, y), 1e-4 * base, rtol=1e-14,
+                       atol=1e-20)
+    with pytest.raises(ParameterError, match=r"must be \(3, 5\)"):
+        fuzzy.tabulate(lambda d, dd: d, np.stack([BP0, BP0]), 5)
+
+
+def test_fuzzy_surface_points_means_table_nodes():
+    assert ControlParams().fuzzy_surface_points == 33
+    for bad in (32, 3, 131, 561, True, 33.0):
+        with pytest.raises(ParameterError, match="odd integer in"):
+            ControlParams(fuzzy_surface_points=bad)
 
 
 # --- stability -----------------------------------------------------------------------------------
@@ -302,13 +316,14 @@ def test_default_loop_gain_below_half():
     g_corner = loop_gain(fuzzy.default_breakpoints(), control, susp, coupling="corner")
     assert 0.0 < g_corner < g_full <= 0.5
     # g scales as F_max / a_s
-    weak = ControlParams(fuzzy_acceleration_scale_m_per_s2=240.0)
+    weak = ControlParams(
+        fuzzy_acceleration_scale_m_per_s2=2 * control.fuzzy_acceleration_scale_m_per_s2)
     assert loop_gain(fuzzy.default_breakpoints(), weak, susp) == pytest.approx(g_full / 2)
     with pytest.raises(ParameterError, match="coupling='both' is not allowed"):
         loop_gain(fuzzy.default_breakpoints(), control, susp, coupling="both")
 
 
-# --- segment-pair tables -------------------------------------------------------------------------
+# --- segment-pair tables (the kernel's lookup) ---------------------------------------------------
 M = 33
 
 
@@ -343,7 +358,7 @@ def test_control_tables_layout_and_exact_nodes():
                 assert np.all(nd[..., 1] > 0)
                 assert np.allclose(nd[..., 0] / nd[..., 1], direct, atol=1e-14, rtol=0)
                 # the lookup reproduces the node values (to the rounding of x → node index)
-                got = fuzzy.interpolate_table(tables[p], np.repeat(xs[i], m), np.tile(ys[j], m))
+                got = fuzzy.interpolate_surface(tables[p], np.repeat(xs[i], m), np.tile(ys[j], m))
                 assert np.allclose(got, direct.ravel(), atol=1e-12, rtol=0)
 
 
@@ -353,9 +368,9 @@ def test_control_tables_validation():
     with pytest.raises(ParameterError, match="odd integer >= 5"):
         fuzzy.control_tables(BP0, 3)
     with pytest.raises(ParameterError, match=r"must be \(\[P,\] 37, 2\*m\*m\)"):
-        fuzzy.interpolate_table(np.zeros((37, 100)), 0.0, 0.0)
+        fuzzy.interpolate_surface(np.zeros((37, 100)), 0.0, 0.0)
     with pytest.raises(ParameterError, match="one candidate"):
-        fuzzy.interpolate_table(fuzzy.control_tables(BP0, 5), 0.0, 0.0)
+        fuzzy.interpolate_surface(fuzzy.control_tables(BP0, 5), 0.0, 0.0)
 
 
 def test_table_lookup_reproduces_kinks_on_triangle_edges():
@@ -383,7 +398,7 @@ def test_table_lookup_reproduces_kinks_on_triangle_edges():
     sx = (x - edges[i]) / np.diff(edges)[i]
     sy = (y - edges[j]) / np.diff(edges)[j]
     expected = f(sx, sy, 6 * i + j)
-    assert np.allclose(fuzzy.interpolate_table(tables, x, y), expected, atol=1e-13, rtol=0)
+    assert np.allclose(fuzzy.interpolate_surface(tables, x, y), expected, atol=1e-13, rtol=0)
 
 
 def test_table_lookup_clipping_and_nan():
@@ -396,8 +411,9 @@ def test_table_lookup_clipping_and_nan():
     for cx, cy in ((-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)):  # nodes
         assert fuzzy.table_lookup(table, cx, cy) == pytest.approx(
             float(fuzzy.mamdani(cx, cy, bp)), abs=1e-14)
-    assert np.isnan(fuzzy.table_lookup(table, np.nan, 0.0))
-    assert np.isnan(fuzzy.table_lookup(table, 0.0, np.nan))
+    assert np.isnan(fuzzy.surface_lookup(table, np.nan, 0.0))
+    assert np.isnan(fuzzy.surface_lookup(table, 0.0, np.nan))
+    assert fuzzy.table_lookup is fuzzy.surface_lookup
 
 
 def test_table_lookup_continuous_across_segment_and_cell_edges():
@@ -411,13 +427,13 @@ def test_table_lookup_continuous_across_segment_and_cell_edges():
         lines_x = np.concatenate([bps[p, 0], _segment_nodes(bps[p, 0], M)[0][2, 1:-1]])
         lines_y = np.concatenate([bps[p, 1], _segment_nodes(bps[p, 1], M)[0][3, 1:-1]])
         for c in lines_x:
-            lo = fuzzy.interpolate_table(tables[p], c - eps, other)
-            hi = fuzzy.interpolate_table(tables[p], c + eps, other)
-            at = fuzzy.interpolate_table(tables[p], c, other)
+            lo = fuzzy.interpolate_surface(tables[p], c - eps, other)
+            hi = fuzzy.interpolate_surface(tables[p], c + eps, other)
+            at = fuzzy.interpolate_surface(tables[p], c, other)
             assert np.max(np.abs(hi - lo)) < 1e-9 and np.max(np.abs(at - lo)) < 1e-9
         for c in lines_y:
-            lo = fuzzy.interpolate_table(tables[p], other, c - eps)
-            hi = fuzzy.interpolate_table(tables[p], other, c + eps)
+            lo = fuzzy.interpolate_surface(tables[p], other, c - eps)
+            hi = fuzzy.interpolate_surface(tables[p], other, c + eps)
             assert np.max(np.abs(hi - lo)) < 1e-9
 
 
@@ -428,5 +444,23 @@ def test_table_lookup_matches_vectorised_and_batch_independent():
     single = fuzzy.control_tables(bps[3], M)[0]
     assert np.array_equal(tables[3], single)  # a candidate's table does not depend on the batch
     x, y = rng.uniform(-1.2, 1.2, (2, 50))
-    vec = fuzzy.interpolate_table(tables[3], x, y)
+    vec = fuzzy.interpolate_surface(tables[3], x, y)
     assert np.array_equal(vec, [fuzzy.table_lookup(tables[3], a, b) for a, b in zip(x, y, strict=True)])
+
+
+def test_slope_bound_is_tight_upper_bound_of_the_interpolant():
+    rng = np.random.default_rng(25)
+    bps = np.concatenate([BP0[None], fuzzy.decode_genes(rng.uniform(0, 1, (2, 15)))])
+    tables = fuzzy.control_tables(bps, M)
+    bound = table_slopes(tables)
+    assert np.array_equal(bound, max_acceleration_slope(bps, M))
+    x = np.linspace(-1, 1, 2001)[:, None]
+    y = np.linspace(-1, 1, 4001)[None, :]
+    for p in range(bps.shape[0]):
+        u = fuzzy.interpolate_surface(tables[p], x, y)
+        fd = np.abs(np.diff(u, axis=1)).max() / (y[0, 1] - y[0, 0])
+        # rigorous, and tight: measured 1.02–1.08 × the finite-difference slope
+        assert fd <= bound[p] <= 1.1 * fd
+    assert bound[0] == pytest.approx(8.53, abs=0.01)
+    with pytest.raises(ParameterError, match="must be"):
+        table_slopes(tables[0])

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from evride import comfort, cycles
+from evride.control import fuzzy
 from evride.control.base import FUZZY, ControllerBatch
 from evride.control.fuzzy import fuzzy_batch, gene_bounds
 from evride.cycles import DriveCycle
@@ -261,9 +262,9 @@ def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
     # Candidate 1: u = −Dd/a_s, so F = −u·F_max pushes along the corner acceleration with a
     # loop gain F_max/(a_s·m_corner) ≫ 1 (DESIGN §4 stability): it blows up within
     # milliseconds. Candidates 0 and 2: the default surface scaled back to its 1 kN force.
-    grid = np.linspace(-1.0, 1.0, stable.surfaces.shape[1])
-    surfaces = stable.surfaces * (stable.max_force_N / f_max)
-    surfaces[1] = -np.broadcast_to(grid[None, :], surfaces[1].shape)
+    surfaces = fuzzy.scale_tables(stable.surfaces, stable.max_force_N / f_max)
+    surfaces[1] = fuzzy.tabulate(lambda d, dd: -dd, fuzzy.default_breakpoints(),
+                                 fuzzy.table_points(stable.surfaces))
     mixed = dataclasses.replace(stable, surfaces=surfaces, max_force_N=f_max)
     m = run_ride_batch(rough, mixed)
     assert m.diverged.tolist() == [False, True, False]

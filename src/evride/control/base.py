@@ -32,13 +32,19 @@ class ControllerBatch:
     ----------
     kind : int
         ``PASSIVE`` (nominal spring, no actuator), ``SKYHOOK`` (F = −c_sh·ż_s,i, Eq. 9) or
-        ``FUZZY`` (F = −u·F_max, u from the compiled Mamdani surface).
+        ``FUZZY`` (F = −u·F_max, u from the compiled Mamdani tables).
     skyhook_damping_Ns_per_m : numpy.ndarray, shape (P,)
         c_sh per candidate (used by ``SKYHOOK``).
-    surfaces : numpy.ndarray, shape (P, n, n)
-        Fuzzy output u on the uniform grid ``linspace(-1, 1, n)`` of both inputs:
-        ``surfaces[p, i, j] = u(d = grid[i], Dd = grid[j])`` (Table 4: rows d, columns Dd).
-        Shape (P, 1, 1) of zeros for other kinds.
+    surfaces : numpy.ndarray, shape (P, 37, 2·m·m)
+        Fuzzy controllers compiled by :func:`evride.control.fuzzy.control_tables` (m odd, the
+        nodes per axis, ``ControlParams.fuzzy_surface_points``), read by
+        :func:`evride.control.fuzzy.surface_lookup`. Per candidate, row 0 holds the input
+        breakpoints ``[p1 … p5 of d, p1 … p5 of Dd]``, then m − 1 and the start and node scale
+        (m − 1)/width of the six segments [−1, p1], …, [p5, 1] of each input (zero-padded);
+        row ``1 + 6·i + j`` holds segment i of d × segment j of Dd on an m × m grid of local
+        coordinates (t_d, t_Dd) in [0, 1]², row-major, as interleaved pairs (N, D), the
+        centroid's numerator and denominator (u = N/D). Shape (P, 1, 1) of zeros for other
+        kinds.
     velocity_scale_m_per_s, acceleration_scale_m_per_s2, max_force_N : float
         Fuzzy input scales and output force scale.
     genes : numpy.ndarray or None, shape (P, 15)
@@ -58,10 +64,9 @@ class ControllerBatch:
             raise ParameterError(f"controller kind {self.kind!r} unknown; allowed {KIND_NAMES}")
         c = np.ascontiguousarray(self.skyhook_damping_Ns_per_m, dtype=np.float64).reshape(-1)
         s = np.ascontiguousarray(self.surfaces, dtype=np.float64)
-        if s.ndim != 3 or s.shape[0] != c.shape[0] or s.shape[1] != s.shape[2]:
+        if s.ndim != 3 or s.shape[0] != c.shape[0]:
             raise ParameterError(
-                f"ControllerBatch: surfaces shape {s.shape} must be (P, n, n) with P = {c.shape[0]}"
-            )
+                f"ControllerBatch: surfaces shape {s.shape} must be 3-D with P = {c.shape[0]}")
         object.__setattr__(self, "skyhook_damping_Ns_per_m", c)
         object.__setattr__(self, "surfaces", s)
 

@@ -1,4 +1,4 @@
-"""Fuzzy corner controller: membership functions, Table 4 rules, exact Mamdani, compiled surface.
+"""Fuzzy corner controller: membership functions, Table 4 rules, exact Mamdani, compiled tables.
 
 Each corner controller has two normalised inputs, d (corner body velocity / v_s) and Dd (corner
 body acceleration / a_s), both clipped to [−1, 1], and one output u in [−1, 1]; the actuator
@@ -13,9 +13,12 @@ to 0 and the next one rises from 0 to 1, and the memberships sum to 1 everywhere
 Mamdani: AND = min, aggregation = max, defuzzification = the *exact* centroid of the aggregated
 output (see :func:`mamdani`, Notes).
 
-For the simulation the controller is compiled once per candidate into a control surface on a
-uniform grid (:func:`control_surfaces`) and interpolated bilinearly inside the numba kernel
-(:func:`surface_lookup`). The GA works on 15 genes in the unit box (:func:`decode_genes`).
+For the simulation the controller is compiled once per candidate into segment-pair tables
+(:func:`control_tables`), which the numba kernel interpolates on triangles aligned with the
+kinks of the surface (:func:`surface_lookup`): within 0.001 of direct inference over the whole
+input square for every gene vector at the default 33 nodes per axis. :func:`control_surfaces`
+tabulates u on a uniform grid, for plots. The GA works on 15 genes in the unit box
+(:func:`decode_genes`).
 """
 
 from __future__ import annotations
@@ -51,14 +54,14 @@ __all__ = [
     "fuzzy_batch",
     "gene_bounds",
     "interpolate_surface",
-    "interpolate_table",
     "mamdani",
     "memberships",
-    "snap_to_grid",
+    "scale_tables",
     "surface_grid",
     "surface_lookup",
     "table_lookup",
     "table_points",
+    "tabulate",
     "validate_breakpoints",
 ]
 
@@ -89,8 +92,8 @@ MIN_GAP = 0.2
 """Smallest distance between neighbouring breakpoints (and to ±1) a gene vector can produce.
 
 It bounds the steepest membership edge at 1/MIN_GAP = 5 per unit input, hence the slopes of
-the control surface: this keeps the compiled surface accurate on its uniform grid and the
-acceleration-feedback loop gain finite (:mod:`evride.control.stability`) for every candidate.
+the control surface: this keeps the acceleration-feedback loop gain finite
+(:mod:`evride.control.stability`) for every candidate.
 """
 
 N_GENES = 15
@@ -367,7 +370,7 @@ def mamdani(d: np.ndarray | float, dd: np.ndarray | float,
     return u.reshape(d_arr.shape)
 
 
-# --- compiled surface ----------------------------------------------------------------------
+# --- uniform-grid surface (plots) ----------------------------------------------------------
 def surface_grid(n_points: int) -> np.ndarray:
     """The uniform grid ``linspace(-1, 1, n_points)`` of both surface axes."""
     if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
@@ -376,7 +379,7 @@ def surface_grid(n_points: int) -> np.ndarray:
 
 
 def control_surfaces(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
-    """Compile P controllers into control surfaces on a uniform grid.
+    """u of P controllers on a uniform grid, for plots and reports.
 
     Parameters
     ----------
@@ -388,8 +391,8 @@ def control_surfaces(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
     Returns
     -------
     numpy.ndarray, shape (P, n_points, n_points), float64
-        ``surfaces[p, i, j] = u(d = grid[i], Dd = grid[j])``, grid = ``surface_grid(n_points)``
-        (the :class:`~evride.control.base.ControllerBatch` layout).
+        ``surfaces[p, i, j] = u(d = grid[i], Dd = grid[j])``, grid = ``surface_grid(n_points)``.
+        The kernel does not use these: see :func:`control_tables`.
 
     Notes
     -----
@@ -398,87 +401,6 @@ def control_surfaces(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
     """
     bp = validate_breakpoints(breakpoints)
     return _surfaces(bp, surface_grid(n_points), RULES)
-
-
-@nb.njit(cache=True)
-def surface_lookup(surface: np.ndarray, x: float, y: float) -> float:
-    """Bilinear interpolation of one control surface, for the compiled kernel.
-
-    Parameters
-    ----------
-    surface : numpy.ndarray, shape (n, n)
-        ``surface[i, j] = u(grid[i], grid[j])`` on ``grid = linspace(-1, 1, n)``.
-    x, y : float
-        Normalised inputs d and Dd; clipped to [−1, 1]. NaN gives NaN (so a diverging state
-        shows as a non-finite force instead of an out-of-bounds read).
-
-    Returns
-    -------
-    float
-        Interpolated u.
-
-    Notes
-    -----
-    Index math: the grid step is h = 2/(n − 1), so x sits at the fractional index
-    f = (x + 1)/h = (x + 1)·(n − 1)/2 in [0, n − 1]. The cell is i = min(floor(f), n − 2) (the
-    min keeps x = 1 in the last cell, with weight t = 1 on its upper node) and t = f − i in
-    [0, 1]; likewise j, s for y. Then
-    u = (1−t)(1−s)·S[i, j] + (1−t)s·S[i, j+1] + t(1−s)·S[i+1, j] + ts·S[i+1, j+1].
-    Pure scalar code: no allocation, no exceptions.
-    """
-    if x != x or y != y:
-        return np.nan
-    n = surface.shape[0]
-    if x < -1.0:
-        x = -1.0
-    elif x > 1.0:
-        x = 1.0
-    if y < -1.0:
-        y = -1.0
-    elif y > 1.0:
-        y = 1.0
-    half = 0.5 * (n - 1)
-    fx = (x + 1.0) * half
-    fy = (y + 1.0) * half
-    i = min(int(fx), n - 2)
-    j = min(int(fy), n - 2)
-    t = fx - i
-    s = fy - j
-    return ((1.0 - t) * ((1.0 - s) * surface[i, j] + s * surface[i, j + 1])
-            + t * ((1.0 - s) * surface[i + 1, j] + s * surface[i + 1, j + 1]))
-
-
-@nb.njit(cache=True)
-def _lookup_points(surface: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    out = np.empty(x.size)
-    for k in range(x.size):
-        out[k] = surface_lookup(surface, x[k], y[k])
-    return out
-
-
-def interpolate_surface(surface: np.ndarray, d: np.ndarray | float,
-                        dd: np.ndarray | float) -> np.ndarray:
-    """Vectorised :func:`surface_lookup` (what the kernel computes), for tests and plots.
-
-    Parameters
-    ----------
-    surface : array_like, shape (n, n)
-        One control surface.
-    d, dd : array_like
-        Normalised inputs (broadcast together).
-
-    Returns
-    -------
-    numpy.ndarray
-        Interpolated u, shape of the broadcast inputs.
-    """
-    s = np.ascontiguousarray(surface, dtype=np.float64)
-    if s.ndim != 2 or s.shape[0] != s.shape[1] or s.shape[0] < 2:
-        raise ParameterError(f"surface of shape {s.shape} must be (n, n) with n >= 2")
-    x, y = np.broadcast_arrays(np.asarray(d, dtype=np.float64), np.asarray(dd, dtype=np.float64))
-    u = _lookup_points(s, np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel())
-    return u.reshape(x.shape)
-
 
 
 # --- segment-pair tables (kink-aligned triangular interpolation) ---------------------------
@@ -580,7 +502,7 @@ def _tables(bps: np.ndarray, m: int, rules: np.ndarray) -> np.ndarray:
 
 
 def control_tables(breakpoints: np.ndarray, m: int) -> np.ndarray:
-    """Compile P controllers into segment-pair tables for :func:`table_lookup`.
+    """Compile P controllers into segment-pair tables for :func:`surface_lookup`.
 
     Parameters
     ----------
@@ -611,7 +533,7 @@ def control_tables(breakpoints: np.ndarray, m: int) -> np.ndarray:
     centroid (two neighbouring clip levels crossing, or one crossing the output sets'
     intersection height 1/2) is an equality among t_x, 1 − t_x, t_y, 1 − t_y and 1/2: inside a
     segment pair u is smooth except on t_x = t_y, t_x + t_y = 1, t_x = 1/2 and t_y = 1/2,
-    whatever the genes. :func:`table_lookup` interpolates linearly on triangles whose edges
+    whatever the genes. :func:`surface_lookup` interpolates linearly on triangles whose edges
     contain these lines, so the error is second order in the step 1/(m − 1).
 
     Why N and D instead of u: the clip levels are linear in (t_x, t_y) on each triangle and
@@ -629,9 +551,9 @@ def control_tables(breakpoints: np.ndarray, m: int) -> np.ndarray:
     return _tables(bp, _check_table_points(m), RULES)
 
 
-@nb.njit(cache=True)
-def table_lookup(table: np.ndarray, x: float, y: float) -> float:
-    """u(x, y) from one candidate's segment-pair tables (:func:`control_tables`).
+@nb.njit(cache=True, inline="always")
+def surface_lookup(table: np.ndarray, x: float, y: float) -> float:
+    """u(x, y) from one candidate's segment-pair tables, for the compiled kernel.
 
     Parameters
     ----------
@@ -654,10 +576,16 @@ def table_lookup(table: np.ndarray, x: float, y: float) -> float:
     triangles along its main diagonal where a and b lie on the same side of the mid-line (the
     quadrants cut by t_x = t_y) and along its anti-diagonal elsewhere (cut by t_x + t_y = 1),
     so all kink lines are triangle edges. N and D are interpolated with the same barycentric
-    weights and divided. The weights are written with min/max instead of branches (random
-    inputs would mispredict them); at a node the weight is exactly 1, so the node value is
-    reproduced bit for bit. Pure scalar code: no allocation, no exceptions; continuous across
-    cell and segment edges (to rounding).
+    weights and divided. The weights are written with min/max and selects instead of
+    branches (near a breakpoint the segment and quadrant change from step to step and would
+    mispredict); at a node the weight is exactly 1, so the node value is reproduced bit for
+    bit. Pure scalar code: no allocation, no exceptions; continuous across cell and segment
+    edges (to rounding). Inlined into the caller (``inline="always"``): the kernel calls it
+    4 times per candidate and step.
+
+    Cost, measured in the ride kernel on a shared 2-core machine: ≈ 30 ns per call against
+    ≈ 14 ns for the former bilinear lookup on a uniform grid (the segment search and the
+    division); memory per candidate 645 kB at m = 33 instead of 2.5 MB at 561 points.
     """
     if x != x or y != y:
         return np.nan
@@ -677,31 +605,35 @@ def table_lookup(table: np.ndarray, x: float, y: float) -> float:
     u = fx - a
     v = fy - b
     half = steps >> 1
-    if (a < half) == (b < half):  # split along (0, 0)–(1, 1)
-        w10 = max(u - v, 0.0)
-        w01 = max(v - u, 0.0)
-        w11 = u - w10
-        w00 = 1.0 - u - w01
-    else:  # split along (1, 0)–(0, 1)
-        c = u + v - 1.0
-        w00 = max(-c, 0.0)
-        w11 = max(c, 0.0)
-        w10 = u - w11
-        w01 = v - w11
     r = 1 + N_SEGMENTS * i + j
     m2 = 2 * (steps + 1)
     k = a * m2 + 2 * b
-    k1 = k + m2
-    num = w00 * t[r, k] + w01 * t[r, k + 2] + w10 * t[r, k1] + w11 * t[r, k1 + 2]
-    den = w00 * t[r, k + 1] + w01 * t[r, k + 3] + w10 * t[r, k1 + 1] + w11 * t[r, k1 + 3]
+    # In the quadrants cut by t_x + t_y = 1 mirror the cell in v (v → 1 − v, nodes b ↔ b + 1):
+    # the anti-diagonal becomes the main one and one set of weights serves both. Selects,
+    # not branches: near a breakpoint the quadrant flips from step to step.
+    flip = (a < half) != (b < half)
+    v = 1.0 - v if flip else v
+    c0 = k + 2 if flip else k
+    c1 = k if flip else k + 2
+    w10 = max(u - v, 0.0)
+    w01 = max(v - u, 0.0)
+    w11 = u - w10
+    w00 = 1.0 - u - w01
+    num = w00 * t[r, c0] + w01 * t[r, c1] + w10 * t[r, c0 + m2] + w11 * t[r, c1 + m2]
+    den = (w00 * t[r, c0 + 1] + w01 * t[r, c1 + 1] + w10 * t[r, c0 + m2 + 1]
+           + w11 * t[r, c1 + m2 + 1])
     return num / den
+
+
+table_lookup = surface_lookup
+"""Alias of :func:`surface_lookup` (the name the kernel calls)."""
 
 
 @nb.njit(cache=True)
 def _table_points(table: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     out = np.empty(x.size)
     for k in range(x.size):
-        out[k] = table_lookup(table, x[k], y[k])
+        out[k] = surface_lookup(table, x[k], y[k])
     return out
 
 
@@ -722,9 +654,9 @@ def table_points(table: np.ndarray) -> int:
     return m
 
 
-def interpolate_table(table: np.ndarray, d: np.ndarray | float,
-                      dd: np.ndarray | float) -> np.ndarray:
-    """Vectorised :func:`table_lookup` (what the kernel computes), for tests and plots.
+def interpolate_surface(table: np.ndarray, d: np.ndarray | float,
+                        dd: np.ndarray | float) -> np.ndarray:
+    """Vectorised :func:`surface_lookup` (what the kernel computes), for tests and plots.
 
     Parameters
     ----------
@@ -747,40 +679,51 @@ def interpolate_table(table: np.ndarray, d: np.ndarray | float,
     return u.reshape(x.shape)
 
 
-def snap_to_grid(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
-    """Round the *input* breakpoints to the nodes of the surface grid.
-
-    The centroid surface has kinks along the lines d = p_k and Dd = p_k. On a uniform grid
-    bilinear interpolation represents a kink exactly only where it lies on a grid line, and
-    the kinks are steep (Table 4 puts PB next to NB), so an input breakpoint in mid-cell costs
-    up to ~0.03 of u at 641 points. Rounding moves a breakpoint by at most h/2 = 1/(n − 1) and
-    keeps the order whenever h is below the smallest gap. Output breakpoints are not moved:
-    they shape the surface smoothly.
+def tabulate(func, breakpoints: np.ndarray, m: int) -> np.ndarray:
+    """Tables (37, 2·m·m) of an arbitrary output u = func(d, Dd), for tests and experiments.
 
     Parameters
     ----------
-    breakpoints : array_like, shape (P, 3, 5) or (3, 5)
-    n_points : int
-        Surface grid points per axis.
+    func : callable
+        Vectorised u(d, Dd) on [−1, 1]².
+    breakpoints : array_like, shape (3, 5)
+        Only the input partitions matter: they place the segments.
+    m : int
+        Nodes per axis (odd, >= 5).
 
     Returns
     -------
-    numpy.ndarray, shape (P, 3, 5)
-
-    Raises
-    ------
-    ParameterError
-        When rounding would merge breakpoints (grid coarser than the smallest gap).
+    numpy.ndarray, shape (37, 2*m*m)
+        Laid out as :func:`control_tables` with N = u at the nodes and D = 1, so the lookup
+        reproduces exactly any u that is linear on the lookup's triangles (e.g. u = −Dd).
     """
-    bp = validate_breakpoints(breakpoints).copy()
-    half = 0.5 * (surface_grid(n_points).size - 1)
-    bp[:, :2] = np.round((bp[:, :2] + 1.0) * half) / half - 1.0
-    try:
-        return validate_breakpoints(bp, "breakpoints snapped to the grid")
-    except ParameterError as exc:
-        raise ParameterError(
-            f"the surface grid of {n_points} points is too coarse for these breakpoints: {exc}"
-        ) from None
+    bp = validate_breakpoints(breakpoints)
+    if bp.shape[0] != 1:
+        raise ParameterError(f"breakpoints of shape {np.shape(breakpoints)} must be (3, 5)")
+    out = control_tables(bp, m)[0]
+    t = np.linspace(0.0, 1.0, _check_table_points(m))
+    ex = np.concatenate(([-1.0], bp[0, 0], [1.0]))
+    ey = np.concatenate(([-1.0], bp[0, 1], [1.0]))
+    for i in range(N_SEGMENTS):
+        x = ex[i] + t * (ex[i + 1] - ex[i])
+        for j in range(N_SEGMENTS):
+            y = ey[j] + t * (ey[j + 1] - ey[j])
+            nd = out[1 + N_SEGMENTS * i + j].reshape(m, m, 2)
+            nd[..., 0] = np.broadcast_to(func(x[:, None], y[None, :]), (m, m))
+            nd[..., 1] = 1.0
+    return out
+
+
+def scale_tables(tables: np.ndarray, factor: float) -> np.ndarray:
+    """A copy of tables (..., 37, 2·m·m) whose output u is multiplied by ``factor``.
+
+    Only the numerators N are scaled (u = N/D), so the lookup returns exactly ``factor``
+    times the original value, to rounding.
+    """
+    table_points(tables)
+    out = np.array(tables, dtype=np.float64, copy=True)
+    out[..., 1:, 0::2] *= factor
+    return out
 
 
 # --- genes ---------------------------------------------------------------------------------
@@ -822,14 +765,15 @@ def decode_genes(genes: np.ndarray, grid_points: int | None = None) -> np.ndarra
     genes : array_like, shape (P, 15) or (15,)
         Genes in the box :func:`gene_bounds`, ordered as :data:`GENE_NAMES`.
     grid_points : int, optional
-        When given, the input breakpoints are rounded to the surface grid of this size
-        (:func:`snap_to_grid`), as :func:`fuzzy_batch` does.
+        Ignored. It once rounded the input breakpoints to a uniform surface grid; the
+        segment-pair tables follow the breakpoints exactly, so nothing is rounded any more.
+        Kept so that callers written for the grid still run.
 
     Returns
     -------
     numpy.ndarray, shape (P, 3, 5)
         Strictly increasing breakpoints in (−1, 1), neighbours (and ±1) at least
-        :data:`MIN_GAP` apart (before rounding).
+        :data:`MIN_GAP` apart.
 
     Notes
     -----
@@ -851,8 +795,7 @@ def decode_genes(genes: np.ndarray, grid_points: int | None = None) -> np.ndarra
         pos = pos + MIN_GAP + extra
         room = np.maximum(room - extra, 0.0)
         bp[..., k] = pos
-    if grid_points is not None:
-        return snap_to_grid(bp, grid_points)
+    del grid_points  # no rounding (see Parameters)
     return validate_breakpoints(bp, "decoded breakpoints")
 
 
@@ -936,7 +879,7 @@ def _check_control(control: ControlParams) -> None:
 
 
 def _batch(bp: np.ndarray, control: ControlParams, genes: np.ndarray | None) -> ControllerBatch:
-    surfaces = control_surfaces(bp, control.fuzzy_surface_points)
+    surfaces = control_tables(bp, control.fuzzy_surface_points)
     return ControllerBatch(
         kind=FUZZY,
         skyhook_damping_Ns_per_m=np.zeros(bp.shape[0]),
@@ -956,24 +899,24 @@ def fuzzy_batch(genes: np.ndarray, control: ControlParams) -> ControllerBatch:
     genes : array_like, shape (P, 15) or (15,)
         GA genes in :func:`gene_bounds`.
     control : ControlParams
-        Scales, F_max and the surface size ``fuzzy_surface_points``.
+        Scales, F_max and the table size m = ``fuzzy_surface_points``.
 
     Returns
     -------
     ControllerBatch
-        Kind FUZZY; input breakpoints rounded to the surface grid (:func:`snap_to_grid`).
+        Kind FUZZY; ``surfaces`` = :func:`control_tables` of the decoded breakpoints.
     """
     _check_control(control)
     g = _check_genes(genes)
-    bp = decode_genes(g, control.fuzzy_surface_points)
+    bp = decode_genes(g)
     return _batch(bp, control, g.copy())
 
 
 def default_fuzzy_batch(control: ControlParams) -> ControllerBatch:
     """The non-optimised fuzzy controller (``control.fuzzy_mf_*``) as a batch of 1.
 
-    The breakpoints are used as given (not rounded); ``genes`` holds their encoding when the
-    partition is representable by the genes, else None.
+    ``genes`` holds the encoding of the breakpoints when the partition is representable by
+    the genes, else None.
     """
     bp = default_breakpoints(control)[None]
     try:
@@ -1006,12 +949,12 @@ class FuzzyController:
     @classmethod
     def from_genes(cls, genes: np.ndarray, control: ControlParams | None = None
                    ) -> FuzzyController:
-        """The controller of one gene vector (15,), grid-rounded as in :func:`fuzzy_batch`."""
+        """The controller of one gene vector (15,), as in :func:`fuzzy_batch`."""
         control = ControlParams() if control is None else control
         g = _check_genes(genes)
         if g.shape[0] != 1:
             raise ParameterError(f"from_genes takes one gene vector, got shape {np.shape(genes)}")
-        return cls(decode_genes(g, control.fuzzy_surface_points)[0], control)
+        return cls(decode_genes(g)[0], control)
 
     def evaluate(self, d_norm: np.ndarray | float, dd_norm: np.ndarray | float) -> np.ndarray:
         """u(d, Dd) for normalised inputs (clipped to [−1, 1])."""
@@ -1025,7 +968,10 @@ class FuzzyController:
         dd = np.asarray(acceleration_m_per_s2, dtype=float) / c.fuzzy_acceleration_scale_m_per_s2
         return -self.evaluate(d, dd) * c.fuzzy_max_force_N
 
-    def surface(self, n_points: int | None = None) -> np.ndarray:
-        """The compiled surface (n, n) (default ``control.fuzzy_surface_points``)."""
-        n = self.control.fuzzy_surface_points if n_points is None else n_points
-        return control_surfaces(self.breakpoints[None], n)[0]
+    def surface(self, n_points: int = 101) -> np.ndarray:
+        """u on the uniform grid ``surface_grid(n_points)`` (n, n), for plots."""
+        return control_surfaces(self.breakpoints[None], n_points)[0]
+
+    def tables(self) -> np.ndarray:
+        """The compiled tables (37, 2·m·m) the kernel uses (m = ``fuzzy_surface_points``)."""
+        return control_tables(self.breakpoints[None], self.control.fuzzy_surface_points)[0]

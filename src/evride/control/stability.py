@@ -22,15 +22,23 @@ which Table 4's point-symmetric rows NB/PB give all four corners the same slope)
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
 from ..params.control import ControlParams
 from ..params.suspension import SuspensionParams
-from .fuzzy import control_surfaces, surface_grid, validate_breakpoints
+from .fuzzy import (
+    _R0_SCALE,
+    _R0_STEPS,
+    N_SEGMENTS,
+    control_tables,
+    table_points,
+    validate_breakpoints,
+)
 
 __all__ = ["corner_effective_mass_kg", "corner_mobility_matrix", "loop_gain",
-           "max_acceleration_slope"]
+           "max_acceleration_slope", "table_slopes"]
 
 
 def corner_mobility_matrix(suspension: SuspensionParams) -> np.ndarray:
@@ -65,14 +73,78 @@ def corner_effective_mass_kg(suspension: SuspensionParams) -> np.ndarray:
     return 1.0 / np.diag(corner_mobility_matrix(suspension))
 
 
+@nb.njit(cache=True)
+def _triangle_slope(n0: float, d0: float, n1: float, d1: float, n2: float, d2: float,
+                    nv: float, dv: float) -> float:
+    # On a triangle N and D are linear, so ∂(N/D)/∂v = L/D² with L = N_v·D − N·D_v linear
+    # too: |L| is largest and D smallest at vertices, which bounds |∂u/∂v| from above.
+    big = max(abs(nv * d0 - n0 * dv), max(abs(nv * d1 - n1 * dv), abs(nv * d2 - n2 * dv)))
+    small = min(d0, min(d1, d2))
+    return big / (small * small)
+
+
+@nb.njit(cache=True)
+def _table_slopes(tables: np.ndarray) -> np.ndarray:
+    n_cand = tables.shape[0]
+    out = np.zeros(n_cand)
+    for p in range(n_cand):
+        t = tables[p]
+        steps = int(t[0, _R0_STEPS])
+        m2 = 2 * (steps + 1)
+        half = steps >> 1
+        best = 0.0
+        for i in range(N_SEGMENTS):
+            for j in range(N_SEGMENTS):
+                r = 1 + N_SEGMENTS * i + j
+                scale = t[0, _R0_SCALE[1] + j]  # d(node coordinate)/d(Dd), segment j
+                for a in range(steps):
+                    for b in range(steps):
+                        k = a * m2 + 2 * b
+                        k1 = k + m2
+                        n00, d00, n01, d01 = t[r, k], t[r, k + 1], t[r, k + 2], t[r, k + 3]
+                        n10, d10, n11, d11 = t[r, k1], t[r, k1 + 1], t[r, k1 + 2], t[r, k1 + 3]
+                        # the two triangles of the cell, split as in surface_lookup
+                        if (a < half) == (b < half):
+                            s1 = _triangle_slope(n00, d00, n10, d10, n11, d11,
+                                                 n11 - n10, d11 - d10)
+                            s2 = _triangle_slope(n00, d00, n01, d01, n11, d11,
+                                                 n01 - n00, d01 - d00)
+                        else:
+                            s1 = _triangle_slope(n00, d00, n10, d10, n01, d01,
+                                                 n01 - n00, d01 - d00)
+                            s2 = _triangle_slope(n11, d11, n10, d10, n01, d01,
+                                                 n11 - n10, d11 - d10)
+                        best = max(best, max(s1, s2) * scale)
+        out[p] = best
+    return out
+
+
+def table_slopes(tables: np.ndarray) -> np.ndarray:
+    """Upper bound of max |∂u/∂Dd| (P,) of the interpolant the kernel evaluates.
+
+    Parameters
+    ----------
+    tables : numpy.ndarray, shape (P, 37, 2·m·m)
+        Tables from :func:`evride.control.fuzzy.control_tables` (``ControllerBatch.surfaces``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+    """
+    if np.ndim(tables) != 3:
+        raise ParameterError(f"tables of shape {np.shape(tables)} must be (P, 37, 2*m*m)")
+    table_points(tables)
+    return _table_slopes(np.ascontiguousarray(tables, dtype=np.float64))
+
+
 def max_acceleration_slope(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
-    """max |∂S/∂y| (P,) of the compiled surfaces the kernel interpolates.
+    """max |∂S/∂y| (P,) of the compiled controllers the kernel interpolates.
 
     Parameters
     ----------
     breakpoints : array_like, shape (P, 3, 5) or (3, 5)
     n_points : int
-        Surface grid size.
+        Table nodes per axis m (:func:`evride.control.fuzzy.control_tables`).
 
     Returns
     -------
@@ -80,16 +152,16 @@ def max_acceleration_slope(breakpoints: np.ndarray, n_points: int) -> np.ndarray
 
     Notes
     -----
-    Within a cell the bilinear surface's y-slope is a blend of the slopes of its two y-edges,
-    so the largest grid difference is exactly the largest slope the kernel sees. It converges
-    from below to the slope of direct inference as the grid is refined (default partition:
-    7.87 at 561 points, ≈ 8.5 in the limit, a spike at (±0.75, ±0.75) where Table 4 puts PB next
-    to NB).
+    On each triangle of the lookup N and D are linear and ∂(N/D)/∂y = L/D² with L linear, so
+    max|L|/min D² over the triangle's vertices is a rigorous bound of the slope there; it
+    exceeds the interpolant's true maximum by < 4 % at m = 33 (the variation of D across a
+    cell). Values at m = 33: default partition 8.53 (direct inference ≈ 8.5, a spike at
+    (±0.75, ±0.75) where Table 4 puts PB next to NB); up to ≈ 27 over the gene box (box
+    corners with the narrowest input-2 sets). The former bilinear 561-point surface gave
+    7.87 and 22.4: it smoothed the spikes.
     """
     bp = validate_breakpoints(breakpoints)
-    h = np.diff(surface_grid(n_points)[:2])[0]
-    s = control_surfaces(bp, n_points)
-    return np.abs(np.diff(s, axis=2)).max(axis=(1, 2)) / h
+    return _table_slopes(control_tables(bp, n_points))
 
 
 def loop_gain(breakpoints: np.ndarray, control: ControlParams, suspension: SuspensionParams,
@@ -108,7 +180,7 @@ def loop_gain(breakpoints: np.ndarray, control: ControlParams, suspension: Suspe
         ``"full"``: λ_max of the corner mobility matrix (all four controllers together, a
         rigorous bound); ``"corner"``: the worst single corner, 1/m_eff (DESIGN §4's m_corner).
     n_points : int, optional
-        Surface grid size (default ``control.fuzzy_surface_points``).
+        Table nodes per axis m (default ``control.fuzzy_surface_points``).
 
     Returns
     -------

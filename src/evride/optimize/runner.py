@@ -165,20 +165,33 @@ class OptimizationResult:
                             f"{exc}") from None
 
 
-def _sampling_with(seeded: np.ndarray) -> Any:
-    """pymoo sampling: uniform in the box, the first rows replaced by ``seeded``."""
+def _sampling_with(seeded: np.ndarray, local_fraction: float = 0.0,
+                   local_spread: float = 0.0) -> Any:
+    """pymoo sampling: the first rows are ``seeded``, then local perturbations, then uniform.
+
+    The GA tunes an existing controller (paper §4 starts from the initial membership
+    functions), and J is very sensitive near it: a gene change of 0.02 already shifts the
+    output partition's ZE centre and with it a static actuator force. So a fraction of the
+    initial population is drawn as Gaussian perturbations (std ``local_spread``) of the seeded
+    genes, clipped to the box; the rest is uniform in the box and keeps the search global.
+    """
     from pymoo.core.sampling import Sampling
 
     class SeededUniformSampling(Sampling):
-        """Uniform random sampling whose first rows are given (the non-optimised genes)."""
+        """Seeded rows, Gaussian perturbations of the first seeded row, uniform rest."""
 
         def _do(self, problem: Any, n_samples: int, *args: Any, random_state: Any = None,
                 **kwargs: Any) -> np.ndarray:
             xl, xu = problem.bounds()
-            # Draw all n_samples rows (so the stream consumed does not depend on how many rows
-            # are seeded) and overwrite the first ones.
+            # Draw all rows of both kinds (so the stream consumed does not depend on how many
+            # rows are seeded or local) and overwrite.
             X = xl + (xu - xl) * random_state.random((n_samples, problem.n_var))
+            noise = random_state.standard_normal((n_samples, problem.n_var))
             k = min(len(seeded), n_samples)
+            n_local = min(int(round(local_fraction * n_samples)), n_samples - k)
+            if n_local > 0 and local_spread > 0:
+                rows = slice(k, k + n_local)
+                X[rows] = np.clip(seeded[0] + local_spread * noise[rows], xl, xu)
             X[:k] = seeded[:k]
             return X
 
@@ -194,7 +207,8 @@ def _make_algorithm(pop_size: int, default: np.ndarray, params: Parameters) -> A
     # Tournament selection (binary, by CV then J) is pymoo's GA default and is kept.
     return GA(
         pop_size=pop_size,
-        sampling=_sampling_with(default[None, :]),
+        sampling=_sampling_with(default[None, :], o.initial_local_fraction,
+                                o.initial_local_spread),
         crossover=SBX(prob=o.crossover_prob, eta=o.crossover_eta),
         mutation=PM(eta=o.mutation_eta),
         eliminate_duplicates=True,
@@ -234,6 +248,8 @@ def _settings(evaluator: GeneEvaluator, params: Parameters, pop_size: int, n_gen
         "crossover_eta": opt.crossover_eta,
         "mutation_eta": opt.mutation_eta,
         "crossover_prob": opt.crossover_prob,
+        "initial_local_fraction": opt.initial_local_fraction,
+        "initial_local_spread": opt.initial_local_spread,
         "objective": dict(params.objective.__dict__),
         "gene_lower": lo.tolist(),
         "gene_upper": hi.tolist(),

@@ -50,6 +50,11 @@ class OptimizerParams:
         Distribution indices of SBX crossover and polynomial mutation.
     crossover_prob : float
         SBX crossover probability.
+    initial_local_fraction : float
+        Fraction of the initial population drawn around the non-optimised genes (the rest is
+        uniform in the gene box; the non-optimised genes themselves are always included).
+    initial_local_spread : float
+        Standard deviation of those perturbations in gene units (the box is [0, 1]).
     """
 
     population_size: int = 40
@@ -59,6 +64,8 @@ class OptimizerParams:
     crossover_eta: float = 15.0
     mutation_eta: float = 20.0
     crossover_prob: float = 0.9
+    initial_local_fraction: float = 0.5
+    initial_local_spread: float = 0.03
 
     def __post_init__(self) -> None:
         for name, lo in (("population_size", 2), ("generations", 1), ("stall_generations", 1)):
@@ -68,3 +75,5 @@ class OptimizerParams:
         check_nonnegative(self, "stall_tolerance")
         check_positive(self, "crossover_eta", "mutation_eta")
         check_range(self, "crossover_prob", 0.0, 1.0)
+        check_range(self, "initial_local_fraction", 0.0, 1.0)
+        check_range(self, "initial_local_spread", 0.0, 1.0)

@@ -432,9 +432,10 @@ def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters |
         voc_V=voc,
         resistance_ohm=res,
         flags=flags,
-        ah_throughput=np.abs(cur) @ dt / 3600.0,
-        energy_out_kWh=np.maximum(pout, 0.0) @ dt / 3.6e6,
-        energy_in_kWh=np.maximum(-pout, 0.0) @ dt / 3.6e6,
+        # row sums, not matmul: BLAS blocking depends on P, a row sum does not (batch == single)
+        ah_throughput=(np.abs(cur) * dt).sum(axis=1) / 3600.0,
+        energy_out_kWh=(np.maximum(pout, 0.0) * dt).sum(axis=1) / 3.6e6,
+        energy_in_kWh=(np.maximum(-pout, 0.0) * dt).sum(axis=1) / 3.6e6,
         soc_min=soc.min(axis=1),
         tables=tab,
     )

@@ -33,8 +33,10 @@ Only IEEE operations in a fixed order per candidate, no fast-math, no reductions
 candidates: a candidate's numbers do not depend on the batch it is in or its position.
 
 Note on numba's cache: the cached machine code also contains the inlined
-:func:`evride.control.fuzzy.surface_lookup`, but numba only checks this file's timestamp. After
-changing ``surface_lookup``, touch this file (or remove ``__pycache__``).
+:func:`evride.control.fuzzy.surface_lookup`, but numba only checks this file's stamp. After
+changing ``surface_lookup`` in a development checkout, delete
+``src/evride/suspension/__pycache__/kernel.*`` (an installed upgrade rewrites this file, which
+invalidates the cache).
 """
 
 from __future__ import annotations
@@ -426,7 +428,7 @@ def ride_kernel(
     kind : int
         Controller kind (PASSIVE, SKYHOOK, FUZZY).
     c_sky : float64 (P,)
-    surfaces : float64 (P, m, m)
+    surfaces : float64 (P, 37, 2·m·m), the fuzzy tables of :func:`evride.control.fuzzy.control_tables`
     inv_vs, inv_as, f_max : float
         1/velocity scale, 1/acceleration scale, F_max.
     eta_m, eta_g : float

@@ -178,20 +178,13 @@ def _fuzzy_command(controller: ControllerBatch, mode: str, breakpoints: np.ndarr
     acs = controller.acceleration_scale_m_per_s2
     fmax = controller.max_force_N
     if mode == "surface":
-        surface = controller.surfaces[0]
-        n = surface.shape[0]
-        half = 0.5 * (n - 1)
+        from ..control.fuzzy import interpolate_surface
+
+        tables = controller.surfaces[0]
 
         def u_of(d: np.ndarray, dd: np.ndarray) -> np.ndarray:
-            # Bilinear interpolation on the grid linspace(−1, 1, n) (inputs already clipped).
-            fx = (d + 1.0) * half
-            fy = (dd + 1.0) * half
-            i = np.minimum(fx.astype(int), n - 2)
-            j = np.minimum(fy.astype(int), n - 2)
-            t = fx - i
-            s = fy - j
-            return ((1 - t) * ((1 - s) * surface[i, j] + s * surface[i, j + 1])
-                    + t * ((1 - s) * surface[i + 1, j] + s * surface[i + 1, j + 1]))
+            # the kernel's lookup (evride.control.fuzzy.surface_lookup), vectorised
+            return interpolate_surface(tables, d, dd).reshape(-1)
     elif mode == "mamdani":
         from ..control.fuzzy import decode_genes, mamdani
 
@@ -200,9 +193,7 @@ def _fuzzy_command(controller: ControllerBatch, mode: str, breakpoints: np.ndarr
                 raise ParameterError(
                     "fuzzy_mode='mamdani' needs fuzzy_breakpoints or a ControllerBatch with genes"
                 )
-            # fuzzy_batch rounds the input breakpoints to the surface grid: do the same.
-            breakpoints = decode_genes(np.atleast_2d(controller.genes[0]),
-                                       controller.surfaces.shape[1])[0]
+            breakpoints = decode_genes(np.atleast_2d(controller.genes[0]))[0]
         breakpoints = np.asarray(breakpoints, dtype=float)
 
         def u_of(d: np.ndarray, dd: np.ndarray) -> np.ndarray:
@@ -328,12 +319,11 @@ def simulate_reference(
         Interval of the recorded signals (s); also the step of the ISO filters (Tustin), so keep
         it at the kernel's 1–2 ms.
     fuzzy_mode : {"surface", "mamdani"}
-        Fuzzy output from bilinear interpolation of ``controller.surfaces[0]`` (what the kernel
+        Fuzzy output from the compiled tables ``controller.surfaces[0]`` (what the kernel
         uses) or by direct Mamdani inference (:func:`evride.control.fuzzy.mamdani`).
     fuzzy_breakpoints : numpy.ndarray, shape (3, 5), optional
-        Breakpoints for ``"mamdani"``; by default ``controller.genes[0]`` decoded and rounded to
-        the surface grid as :func:`~evride.control.fuzzy.fuzzy_batch` does (pass
-        ``default_breakpoints(control)`` for a :func:`default_fuzzy_batch`, which is unrounded).
+        Breakpoints for ``"mamdani"``; by default ``controller.genes[0]`` decoded as
+        :func:`~evride.control.fuzzy.fuzzy_batch` does.
     method : str
         ``solve_ivp`` method.
     settle_s : float

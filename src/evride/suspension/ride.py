@@ -399,10 +399,6 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
     susp = setup.params.suspension
     if kind == FUZZY:
         surfaces = batch.surfaces
-        if surfaces.shape[1] < 2:
-            raise ParameterError(
-                f"fuzzy ControllerBatch surfaces shape {surfaces.shape} must be (P, n, n), n >= 2"
-            )
         inv_vs = 1.0 / float(batch.velocity_scale_m_per_s)
         inv_as = 1.0 / float(batch.acceleration_scale_m_per_s2)
         f_max = float(batch.max_force_N)
@@ -413,6 +409,11 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
                 raise ParameterError(f"fuzzy ControllerBatch.{name}={val!r} must be > 0")
         if not np.all(np.isfinite(surfaces)):
             raise ParameterError("fuzzy ControllerBatch surfaces must be finite")
+        if surfaces.shape[1] != 37 or surfaces.shape[2] < 50:
+            raise ParameterError(
+                f"fuzzy ControllerBatch surfaces shape {surfaces.shape} must be (P, 37, 2*m*m) "
+                "(evride.control.fuzzy.control_tables)"
+            )
     else:
         surfaces = np.zeros((P, 1, 1))
         inv_vs = inv_as = 1.0
