@@ -1,0 +1,26 @@
+"""The examples run as documented (STYLE §8: examples run as tests)."""
+
+from __future__ import annotations
+
+import runpy
+from pathlib import Path
+
+from evride.sweep import load_sweep
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_api_quickstart_runs_and_the_ga_does_not_worsen_J(monkeypatch, capsys):
+    monkeypatch.setenv("EVRIDE_EXAMPLE_QUICK", "1")
+    ns = runpy.run_path(str(EXAMPLES / "api_quickstart.py"), run_name="__main__")
+    opt = ns["opt"]
+    # the non-optimised genes are in the initial population and survival is elitist
+    assert opt.best_J <= opt.reference_terms["J"]
+    assert "J non-optimised" in capsys.readouterr().out
+
+
+def test_road_class_sweep_file_is_valid():
+    sweep = load_sweep(EXAMPLES / "road_class_sweep.toml")
+    # 1 cycle x 4 road classes x 3 controllers x 1 seed
+    assert len(sweep.points) == 12
+    assert sweep.metric == "avg_power_consumed_w"
