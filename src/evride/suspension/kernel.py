@@ -45,7 +45,6 @@ import numba as nb
 import numpy as np
 
 from ..control.base import FUZZY, PASSIVE, SKYHOOK
-from ..control.fuzzy import surface_lookup
 from .fullcar import CORNERS
 
 __all__ = [
@@ -163,22 +162,120 @@ def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # 
 
 
 @nb.njit(**_JIT)
-def _command(kind, c_sky, surfaces, c0, inv_vs, inv_as, f_max, vb, dd, u, pc):  # pragma: no cover
-    """Stage 2a: the controller command u_k of every corner (passive: left at zero)."""
+def _command(kind, c_sky, c0, vb, u, pc):  # pragma: no cover
+    """Stage 2a: the skyhook command u_k of every corner (fuzzy: :func:`_fuzzy_command`)."""
     if kind == SKYHOOK:
         for i in range(4):
             for p in range(pc):
                 u[i, p] = -c_sky[c0 + p] * vb[i, p]
-    elif kind == FUZZY:
+
+
+# Rows of a chunk's fuzzy parameters ``fz`` (FZ_ROWS, P_chunk): the first 35 are row 0 of each
+# candidate's tables (breakpoints, m − 1, segment starts and scales, see fuzzy.control_tables),
+# row 35 the candidate's offset in the flattened tables.
+_FZ_STEPS = 10
+_FZ_SX = 11
+_FZ_CX = 17
+_FZ_SY = 23
+_FZ_CY = 29
+_FZ_BASE = 35
+FZ_ROWS = 36
+
+
+@nb.njit(**_JIT)
+def _fuzzy_pack(surfaces, c0, fz, pc):  # pragma: no cover
+    """Once per chunk: row 0 of every candidate's tables, transposed to (FZ_ROWS, P_chunk)."""
+    stride = surfaces.shape[1] * surfaces.shape[2]
+    for p in range(pc):
+        for r in range(_FZ_BASE):
+            fz[r, p] = surfaces[c0 + p, 0, r]
+        fz[_FZ_BASE, p] = float((c0 + p) * stride)
+
+
+@nb.njit(**_JIT)
+def _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, o0, o1, w00, w01, w10, w11,
+                 pc):  # pragma: no cover
+    """Stage 2a (fuzzy), part 1: cell, triangle and weights of the four lookups, vectorised.
+
+    The arithmetic of :func:`evride.control.fuzzy.surface_lookup`, operation for operation
+    (so the kernel reproduces it bit for bit), written without integer conversions or table
+    reads so that the candidate loop vectorises: the segment's start and scale are chosen by
+    selects on the breakpoint comparisons (the breakpoints are sorted), the cell index by
+    floor() in floating point (exact small integers), and the two table offsets are kept as
+    exact floats. A NaN input gives NaN weights, hence a NaN command.
+    """
+    for i in range(4):
         for p in range(pc):
-            surf = surfaces[c0 + p]
-            for i in range(4):
-                # Clipped here without branches (min/max), so the clipping branches inside
-                # surface_lookup are never taken and stay predictable on often-saturated
-                # inputs. Diverged states are zeroed, so no NaN reaches the lookup.
-                d = min(max(vb[i, p] * inv_vs, -1.0), 1.0)
-                a = min(max(dd[i, p] * inv_as, -1.0), 1.0)
-                u[i, p] = -f_max * surface_lookup(surf, d, a)
+            x = vb[i, p] * inv_vs
+            y = dd[i, p] * inv_as
+            bad = (x != x) | (y != y)
+            x = 0.0 if bad else x
+            y = 0.0 if bad else y
+            x = min(max(x, -1.0), 1.0)
+            y = min(max(y, -1.0), 1.0)
+            # Written out (an inner loop would be the one LLVM tries to vectorise).
+            b1, b2, b3, b4, b5 = fz[0, p], fz[1, p], fz[2, p], fz[3, p], fz[4, p]
+            g1, g2, g3, g4, g5 = x > b1, x > b2, x > b3, x > b4, x > b5
+            ix = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)
+                  + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            sx = b5 if g5 else (b4 if g4 else (b3 if g3 else (b2 if g2 else (b1 if g1 else -1.0))))
+            h0, h1, h2 = fz[_FZ_CX, p], fz[_FZ_CX + 1, p], fz[_FZ_CX + 2, p]
+            h3, h4, h5 = fz[_FZ_CX + 3, p], fz[_FZ_CX + 4, p], fz[_FZ_CX + 5, p]
+            cx = h5 if g5 else (h4 if g4 else (h3 if g3 else (h2 if g2 else (h1 if g1 else h0))))
+            b1, b2, b3, b4, b5 = fz[5, p], fz[6, p], fz[7, p], fz[8, p], fz[9, p]
+            g1, g2, g3, g4, g5 = y > b1, y > b2, y > b3, y > b4, y > b5
+            iy = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)
+                  + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            sy = b5 if g5 else (b4 if g4 else (b3 if g3 else (b2 if g2 else (b1 if g1 else -1.0))))
+            h0, h1, h2 = fz[_FZ_CY, p], fz[_FZ_CY + 1, p], fz[_FZ_CY + 2, p]
+            h3, h4, h5 = fz[_FZ_CY + 3, p], fz[_FZ_CY + 4, p], fz[_FZ_CY + 5, p]
+            cy = h5 if g5 else (h4 if g4 else (h3 if g3 else (h2 if g2 else (h1 if g1 else h0))))
+            fx = (x - sx) * cx
+            fy = (y - sy) * cy
+            steps = fz[_FZ_STEPS, p]
+            a = min(np.floor(fx), steps - 1.0)
+            b = min(np.floor(fy), steps - 1.0)
+            uu = fx - a
+            vv = fy - b
+            half = np.floor(0.5 * steps)
+            m2 = 2.0 * (steps + 1.0)
+            k = (fz[_FZ_BASE, p] + (1.0 + 6.0 * ix + iy) * row_len) + (a * m2 + 2.0 * b)
+            flip = (a < half) != (b < half)
+            vv = 1.0 - vv if flip else vv
+            o0[i, p] = k + 2.0 if flip else k
+            o1[i, p] = k if flip else k + 2.0
+            e10 = max(uu - vv, 0.0)
+            e01 = max(vv - uu, 0.0)
+            w10[i, p] = e10
+            w01[i, p] = e01
+            w11[i, p] = uu - e10
+            w00[i, p] = (np.nan if bad else 1.0) - uu - e01
+
+
+@nb.njit(**_JIT)
+def _fuzzy_gather(flat, m2, o0, o1, w00, w01, w10, w11, num, den, pc):  # pragma: no cover
+    """Stage 2a (fuzzy), part 2: the eight table reads and the weighted sums (scalar)."""
+    for i in range(4):
+        for p in range(pc):
+            k0 = int(o0[i, p])
+            k1 = int(o1[i, p])
+            a00 = w00[i, p]
+            a01 = w01[i, p]
+            a10 = w10[i, p]
+            a11 = w11[i, p]
+            num[i, p] = (a00 * flat[k0] + a01 * flat[k1] + a10 * flat[k0 + m2]
+                         + a11 * flat[k1 + m2])
+            den[i, p] = (a00 * flat[k0 + 1] + a01 * flat[k1 + 1] + a10 * flat[k0 + m2 + 1]
+                         + a11 * flat[k1 + m2 + 1])
+
+
+@nb.njit(**_JIT)
+def _fuzzy_divide(num, den, f_max, u, pc):  # pragma: no cover
+    """Stage 2a (fuzzy), part 3: u_k = −F_max·N/D, vectorised division."""
+    nf = -f_max
+    for i in range(4):
+        for p in range(pc):
+            u[i, p] = nf * (num[i, p] / den[i, p])
 
 
 @nb.njit(**_JIT)
@@ -455,6 +552,9 @@ def ride_kernel(
     inv_eta_m = 1.0 / eta_m
     lag_gain = 1.0 - lag_decay
     active = kind != PASSIVE
+    fuzzy = kind == FUZZY
+    flat = surfaces.reshape(surfaces.size)
+    row_len = float(surfaces.shape[2])
 
     for ch in nb.prange(n_chunks):
         c0 = chunk_bounds[ch]
@@ -493,6 +593,19 @@ def ride_kernel(
         acc = np.zeros((N_ACC, pc))
         seg_acc = np.zeros(pc)
         rinc = np.zeros(14)
+        fz = np.zeros((FZ_ROWS, pc))
+        o0 = np.zeros((4, pc))
+        o1 = np.zeros((4, pc))
+        w00 = np.zeros((4, pc))
+        w01 = np.zeros((4, pc))
+        w10 = np.zeros((4, pc))
+        w11 = np.zeros((4, pc))
+        fnum = np.zeros((4, pc))
+        fden = np.zeros((4, pc))
+        m2 = 0
+        if fuzzy:
+            _fuzzy_pack(surfaces, c0, fz, pc)
+            m2 = 2 * (int(surfaces[c0, 0, _FZ_STEPS]) + 1)
         zk = np.zeros(4)
         zk1 = np.zeros(4)
         n_dead = 0
@@ -517,7 +630,13 @@ def ride_kernel(
                 n_air = 0
             # 2. command and held value
             if active:
-                _command(kind, c_sky, surfaces, c0, inv_vs, inv_as, f_max, vb, dd, u, pc)
+                if fuzzy:
+                    _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, o0, o1, w00, w01, w10,
+                                 w11, pc)
+                    _fuzzy_gather(flat, m2, o0, o1, w00, w01, w10, w11, fnum, fden, pc)
+                    _fuzzy_divide(fnum, fden, f_max, u, pc)
+                else:
+                    _command(kind, c_sky, c0, vb, u, pc)
                 _hold(u, u_prev, um, extrapolate and k > 0, kind == FUZZY, f_max, pc)
                 # 3. metrics at t_k
                 _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc)
