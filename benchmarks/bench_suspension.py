@@ -118,6 +118,35 @@ def time_batch(setup, batch, repeats: int, cpu: list[float] | None = None) -> li
     return times
 
 
+def cpu_per_step(cycle, params, genes, head_s: float = 60.0, repeats: int = 5
+                 ) -> dict[str, float]:
+    """Median process CPU time per candidate and step (ns) at P = len(genes), per kind.
+
+    On the first ``head_s`` seconds of the cycle (CPU time, all threads: far less sensitive
+    to other users of a shared machine than wall time).
+    """
+    from evride.control.base import ControllerBatch
+    from evride.control.fuzzy import fuzzy_batch
+    from evride.road import make_profile_for_cycle
+    from evride.suspension import prepare_ride
+
+    head = cycle.head(head_s)
+    profile = make_profile_for_cycle(head, params.road, SEED, params.suspension.wheelbase_m)
+    setup = prepare_ride(head, params, seed=SEED, profile=profile)
+    n_steps = round(head.duration_s / DT_S)
+    p = len(genes)
+    batches = {"fuzzy": fuzzy_batch(genes, params.control),
+               "skyhook": ControllerBatch.skyhook(
+                   np.full(p, params.control.skyhook_damping_Ns_per_m)),
+               "passive": ControllerBatch.passive(p)}
+    out: dict[str, float] = {"P": float(p), "head_s": head_s}
+    for name, batch in batches.items():
+        cpu: list[float] = []
+        time_batch(setup, batch, repeats, cpu)
+        out[name] = statistics.median(cpu) / (p * n_steps) * 1e9
+    return out
+
+
 def reference_cost(cycle, params, batch_of_one, profile, window_s: float,
                    starts: tuple[float, ...]) -> dict[str, float]:
     """Reference wall time per simulated second over windows, and its cycle extrapolation."""
@@ -229,6 +258,9 @@ def main(argv: list[str] | None = None) -> int:
                                          "median_s": statistics.median(tc),
                                          "evals_per_s": 64 / statistics.median(tc)}
 
+    print("CPU per candidate-step by controller kind ...", flush=True)
+    results["cpu_ns_per_candidate_step"] = cpu_per_step(cycle, params, genes[:64])
+
     print("P = 1 single ...", flush=True)
     batch1 = fuzzy_batch(genes[:1], params.control)
     t1 = time_batch(setup, batch1, repeats)
@@ -302,6 +334,10 @@ def print_table(r: dict) -> None:
         rows.append(("evals/s P=64, 101-point surfaces", r["batch64_surface101"]["evals_per_s"]))
     for name, val in rows:
         print(f"{name:<44}{val:>14.4g}")
+    if "cpu_ns_per_candidate_step" in r:
+        ns = r["cpu_ns_per_candidate_step"]
+        print(f"\nCPU ns per candidate-step (P={ns['P']:.0f}, first {ns['head_s']:g} s): "
+              f"fuzzy {ns['fuzzy']:.0f}, skyhook {ns['skyhook']:.0f}, passive {ns['passive']:.0f}")
     print("\nP      evals/s    s/batch")
     for row in r["curve"]:
         print(f"{row['P']:<6}{row['evals_per_s']:>8.1f}{row['median_s']:>11.3f}")

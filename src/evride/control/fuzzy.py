@@ -580,12 +580,14 @@ def surface_lookup(table: np.ndarray, x: float, y: float) -> float:
     branches (near a breakpoint the segment and quadrant change from step to step and would
     mispredict); at a node the weight is exactly 1, so the node value is reproduced bit for
     bit. Pure scalar code: no allocation, no exceptions; continuous across cell and segment
-    edges (to rounding). Inlined into the caller (``inline="always"``): the kernel calls it
-    4 times per candidate and step.
+    edges (to rounding). Inlined into the caller (``inline="always"``).
 
-    Cost, measured in the ride kernel on a shared 2-core machine: ≈ 30 ns per call against
-    ≈ 14 ns for the former bilinear lookup on a uniform grid (the segment search and the
-    division); memory per candidate 645 kB at m = 33 instead of 2.5 MB at 561 points.
+    The ride kernel does not call this function: it evaluates the same arithmetic, operation
+    for operation, in batched stages over the candidates of a chunk
+    (:func:`evride.suspension.kernel._fuzzy_place` and the two after it), which give the same
+    u bit for bit; a change here must be made there too. Cost there, on a shared 2-core
+    Zen 1 machine: ≈ 24 ns per lookup (≈ 30 ns for this function inlined per call); memory
+    per candidate 645 kB at m = 33.
     """
     if x != x or y != y:
         return np.nan

@@ -32,11 +32,12 @@ Step k (t_k = k·dt), per candidate:
 Only IEEE operations in a fixed order per candidate, no fast-math, no reductions across
 candidates: a candidate's numbers do not depend on the batch it is in or its position.
 
-Note on numba's cache: the cached machine code also contains the inlined
-:func:`evride.control.fuzzy.surface_lookup`, but numba only checks this file's stamp. After
-changing ``surface_lookup`` in a development checkout, delete
-``src/evride/suspension/__pycache__/kernel.*`` (an installed upgrade rewrites this file, which
-invalidates the cache).
+The fuzzy command. :func:`evride.control.fuzzy.surface_lookup` is not called per candidate:
+the same arithmetic, operation for operation (bit for bit the same u), is split into
+candidate-loop stages (:func:`_fuzzy_place`: segment, cell, triangle and weights of the four
+lookups, vectorised; :func:`_fuzzy_gather`: the eight table reads, scalar;
+:func:`_fuzzy_divide`: N/D, vectorised). A change to ``surface_lookup``'s arithmetic must be
+made in these stages too.
 """
 
 from __future__ import annotations
@@ -163,20 +164,22 @@ def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # 
 
 @nb.njit(**_JIT)
 def _command(kind, c_sky, c0, vb, u, pc):  # pragma: no cover
-    """Stage 2a: the skyhook command u_k of every corner (fuzzy: :func:`_fuzzy_command`)."""
+    """Stage 2a: the skyhook command u_k of every corner (fuzzy: :func:`_fuzzy_place` and after)."""
     if kind == SKYHOOK:
         for i in range(4):
             for p in range(pc):
                 u[i, p] = -c_sky[c0 + p] * vb[i, p]
 
 
-# Rows of a chunk's fuzzy parameters ``fz`` (FZ_ROWS, P_chunk): the first 35 are row 0 of each
-# candidate's tables (breakpoints, m − 1, segment starts and scales, see fuzzy.control_tables),
-# row 35 the candidate's offset in the flattened tables.
+# The fuzzy stages run over the 4·P_chunk (corner, candidate) pairs of a chunk as one loop,
+# column c = i·P_chunk + p of flat views of the (4, P_chunk) arrays: three long loops instead
+# of twelve short ones (each loop start costs its alias checks and remainder). ``fz``
+# (FZ_ROWS, 4·P_chunk): rows 0-34 row 0 of candidate p's tables (breakpoints, m − 1, segment
+# starts and scales, see fuzzy.control_tables) repeated for its four corners, row 35 the
+# candidate's offset in the flattened tables. ``lk`` (6, 4·P_chunk): the two table offsets and
+# the four barycentric weights of each lookup.
 _FZ_STEPS = 10
-_FZ_SX = 11
 _FZ_CX = 17
-_FZ_SY = 23
 _FZ_CY = 29
 _FZ_BASE = 35
 FZ_ROWS = 36
@@ -184,98 +187,109 @@ FZ_ROWS = 36
 
 @nb.njit(**_JIT)
 def _fuzzy_pack(surfaces, c0, fz, pc):  # pragma: no cover
-    """Once per chunk: row 0 of every candidate's tables, transposed to (FZ_ROWS, P_chunk)."""
+    """Once per chunk: row 0 of every candidate's tables, transposed into ``fz``."""
     stride = surfaces.shape[1] * surfaces.shape[2]
-    for p in range(pc):
-        for r in range(_FZ_BASE):
-            fz[r, p] = surfaces[c0 + p, 0, r]
-        fz[_FZ_BASE, p] = float((c0 + p) * stride)
+    for i in range(4):
+        for p in range(pc):
+            for r in range(_FZ_BASE):
+                fz[r, i * pc + p] = surfaces[c0 + p, 0, r]
+            fz[_FZ_BASE, i * pc + p] = float((c0 + p) * stride)
 
 
 @nb.njit(**_JIT)
-def _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, o0, o1, w00, w01, w10, w11,
-                 pc):  # pragma: no cover
-    """Stage 2a (fuzzy), part 1: cell, triangle and weights of the four lookups, vectorised.
+def _fuzzy_axis(src, scale, fz, r0, rc, f, g, n):  # pragma: no cover
+    """Node coordinate f and segment g of one input of the lookups (see _fuzzy_place)."""
+    for c in range(n):
+        x = src[c] * scale
+        x = 0.0 if x != x else x
+        x = min(max(x, -1.0), 1.0)
+        # Written out (an inner loop would be the one LLVM tries to vectorise).
+        b1, b2, b3 = fz[r0, c], fz[r0 + 1, c], fz[r0 + 2, c]
+        b4, b5 = fz[r0 + 3, c], fz[r0 + 4, c]
+        g1, g2, g3, g4, g5 = x > b1, x > b2, x > b3, x > b4, x > b5
+        gi = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)
+              + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+        sx = b5 if g5 else (b4 if g4 else (b3 if g3 else (b2 if g2 else (
+            b1 if g1 else -1.0))))
+        h0, h1, h2 = fz[rc, c], fz[rc + 1, c], fz[rc + 2, c]
+        h3, h4, h5 = fz[rc + 3, c], fz[rc + 4, c], fz[rc + 5, c]
+        cx = h5 if g5 else (h4 if g4 else (h3 if g3 else (h2 if g2 else (
+            h1 if g1 else h0))))
+        f[c] = (x - sx) * cx
+        g[c] = gi
 
-    The arithmetic of :func:`evride.control.fuzzy.surface_lookup`, operation for operation
-    (so the kernel reproduces it bit for bit), written without integer conversions or table
-    reads so that the candidate loop vectorises: the segment's start and scale are chosen by
-    selects on the breakpoint comparisons (the breakpoints are sorted), the cell index by
-    floor() in floating point (exact small integers), and the two table offsets are kept as
-    exact floats. A NaN input gives NaN weights, hence a NaN command.
+
+@nb.njit(**_JIT)
+def _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, tw, lk, n):  # pragma: no cover
+    """Stage 2a (fuzzy), part 1: cell, triangle and weights of the lookups, vectorised.
+
+    ``vb``, ``dd``: flat (4·P_chunk,) views of the corner velocities and accelerations. The
+    arithmetic of :func:`evride.control.fuzzy.surface_lookup`, operation for operation (the
+    kernel reproduces it bit for bit), written without integer conversions or table reads
+    so that the loops vectorise: the segment's start and scale are chosen by selects on the
+    breakpoint comparisons (the breakpoints are sorted), the cell by floor() in floating
+    point (exact small integers), and the two table offsets are kept as exact floats. A NaN
+    input gives a NaN weight, hence a NaN command. Three loops, each with few arrays: one
+    loop writing all of it needed more run-time alias checks than LLVM allows and stayed
+    scalar.
     """
-    for i in range(4):
-        for p in range(pc):
-            x = vb[i, p] * inv_vs
-            y = dd[i, p] * inv_as
-            bad = (x != x) | (y != y)
-            x = 0.0 if bad else x
-            y = 0.0 if bad else y
-            x = min(max(x, -1.0), 1.0)
-            y = min(max(y, -1.0), 1.0)
-            # Written out (an inner loop would be the one LLVM tries to vectorise).
-            b1, b2, b3, b4, b5 = fz[0, p], fz[1, p], fz[2, p], fz[3, p], fz[4, p]
-            g1, g2, g3, g4, g5 = x > b1, x > b2, x > b3, x > b4, x > b5
-            ix = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)
-                  + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
-            sx = b5 if g5 else (b4 if g4 else (b3 if g3 else (b2 if g2 else (b1 if g1 else -1.0))))
-            h0, h1, h2 = fz[_FZ_CX, p], fz[_FZ_CX + 1, p], fz[_FZ_CX + 2, p]
-            h3, h4, h5 = fz[_FZ_CX + 3, p], fz[_FZ_CX + 4, p], fz[_FZ_CX + 5, p]
-            cx = h5 if g5 else (h4 if g4 else (h3 if g3 else (h2 if g2 else (h1 if g1 else h0))))
-            b1, b2, b3, b4, b5 = fz[5, p], fz[6, p], fz[7, p], fz[8, p], fz[9, p]
-            g1, g2, g3, g4, g5 = y > b1, y > b2, y > b3, y > b4, y > b5
-            iy = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)
-                  + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
-            sy = b5 if g5 else (b4 if g4 else (b3 if g3 else (b2 if g2 else (b1 if g1 else -1.0))))
-            h0, h1, h2 = fz[_FZ_CY, p], fz[_FZ_CY + 1, p], fz[_FZ_CY + 2, p]
-            h3, h4, h5 = fz[_FZ_CY + 3, p], fz[_FZ_CY + 4, p], fz[_FZ_CY + 5, p]
-            cy = h5 if g5 else (h4 if g4 else (h3 if g3 else (h2 if g2 else (h1 if g1 else h0))))
-            fx = (x - sx) * cx
-            fy = (y - sy) * cy
-            steps = fz[_FZ_STEPS, p]
-            a = min(np.floor(fx), steps - 1.0)
-            b = min(np.floor(fy), steps - 1.0)
-            uu = fx - a
-            vv = fy - b
-            half = np.floor(0.5 * steps)
-            m2 = 2.0 * (steps + 1.0)
-            k = (fz[_FZ_BASE, p] + (1.0 + 6.0 * ix + iy) * row_len) + (a * m2 + 2.0 * b)
-            flip = (a < half) != (b < half)
-            vv = 1.0 - vv if flip else vv
-            o0[i, p] = k + 2.0 if flip else k
-            o1[i, p] = k if flip else k + 2.0
-            e10 = max(uu - vv, 0.0)
-            e01 = max(vv - uu, 0.0)
-            w10[i, p] = e10
-            w01[i, p] = e01
-            w11[i, p] = uu - e10
-            w00[i, p] = (np.nan if bad else 1.0) - uu - e01
+    fxa = tw[0]
+    ixa = tw[1]
+    fya = tw[2]
+    iya = tw[3]
+    _fuzzy_axis(vb, inv_vs, fz, 0, _FZ_CX, fxa, ixa, n)
+    _fuzzy_axis(dd, inv_as, fz, 5, _FZ_CY, fya, iya, n)
+    for c in range(n):
+        bad = (vb[c] != vb[c]) | (dd[c] != dd[c])
+        fx = fxa[c]
+        fy = fya[c]
+        steps = fz[_FZ_STEPS, c]
+        a = min(np.floor(fx), steps - 1.0)
+        b = min(np.floor(fy), steps - 1.0)
+        uu = fx - a
+        vv = fy - b
+        half = np.floor(0.5 * steps)
+        m2 = 2.0 * (steps + 1.0)
+        k = ((fz[_FZ_BASE, c] + (1.0 + 6.0 * ixa[c] + iya[c]) * row_len)
+             + (a * m2 + 2.0 * b))
+        flip = (a < half) != (b < half)
+        vv = 1.0 - vv if flip else vv
+        e10 = max(uu - vv, 0.0)
+        e01 = max(vv - uu, 0.0)
+        lk[0, c] = k + 2.0 if flip else k
+        lk[1, c] = k if flip else k + 2.0
+        lk[2, c] = (np.nan if bad else 1.0) - uu - e01
+        lk[3, c] = e01
+        lk[4, c] = e10
+        lk[5, c] = uu - e10
 
 
 @nb.njit(**_JIT)
-def _fuzzy_gather(flat, m2, o0, o1, w00, w01, w10, w11, num, den, pc):  # pragma: no cover
+def _fuzzy_gather(flat, m2, lk, num, den, n):  # pragma: no cover
     """Stage 2a (fuzzy), part 2: the eight table reads and the weighted sums (scalar)."""
-    for i in range(4):
-        for p in range(pc):
-            k0 = int(o0[i, p])
-            k1 = int(o1[i, p])
-            a00 = w00[i, p]
-            a01 = w01[i, p]
-            a10 = w10[i, p]
-            a11 = w11[i, p]
-            num[i, p] = (a00 * flat[k0] + a01 * flat[k1] + a10 * flat[k0 + m2]
-                         + a11 * flat[k1 + m2])
-            den[i, p] = (a00 * flat[k0 + 1] + a01 * flat[k1 + 1] + a10 * flat[k0 + m2 + 1]
-                         + a11 * flat[k1 + m2 + 1])
+    for c in range(n):
+        k0 = int(lk[0, c])
+        k1 = int(lk[1, c])
+        a00 = lk[2, c]
+        a01 = lk[3, c]
+        a10 = lk[4, c]
+        a11 = lk[5, c]
+        num[c] = (a00 * flat[k0] + a01 * flat[k1] + a10 * flat[k0 + m2]
+                  + a11 * flat[k1 + m2])
+        den[c] = (a00 * flat[k0 + 1] + a01 * flat[k1 + 1] + a10 * flat[k0 + m2 + 1]
+                  + a11 * flat[k1 + m2 + 1])
 
 
-@nb.njit(**_JIT)
-def _fuzzy_divide(num, den, f_max, u, pc):  # pragma: no cover
-    """Stage 2a (fuzzy), part 3: u_k = −F_max·N/D, vectorised division."""
+@nb.njit(error_model="numpy", **_JIT)
+def _fuzzy_divide(num, den, f_max, u, n):  # pragma: no cover
+    """Stage 2a (fuzzy), part 3: u_k = −F_max·N/D, vectorised division.
+
+    IEEE division without Python's zero check (``error_model="numpy"``; D > 0 by
+    construction of the tables), so that the loop vectorises.
+    """
     nf = -f_max
-    for i in range(4):
-        for p in range(pc):
-            u[i, p] = nf * (num[i, p] / den[i, p])
+    for c in range(n):
+        u[c] = nf * (num[c] / den[c])
 
 
 @nb.njit(**_JIT)
@@ -525,7 +539,8 @@ def ride_kernel(
     kind : int
         Controller kind (PASSIVE, SKYHOOK, FUZZY).
     c_sky : float64 (P,)
-    surfaces : float64 (P, 37, 2·m·m), the fuzzy tables of :func:`evride.control.fuzzy.control_tables`
+    surfaces : float64 (P, 37, 2·m·m)
+        The fuzzy tables of :func:`evride.control.fuzzy.control_tables`.
     inv_vs, inv_as, f_max : float
         1/velocity scale, 1/acceleration scale, F_max.
     eta_m, eta_g : float
@@ -593,15 +608,15 @@ def ride_kernel(
         acc = np.zeros((N_ACC, pc))
         seg_acc = np.zeros(pc)
         rinc = np.zeros(14)
-        fz = np.zeros((FZ_ROWS, pc))
-        o0 = np.zeros((4, pc))
-        o1 = np.zeros((4, pc))
-        w00 = np.zeros((4, pc))
-        w01 = np.zeros((4, pc))
-        w10 = np.zeros((4, pc))
-        w11 = np.zeros((4, pc))
-        fnum = np.zeros((4, pc))
-        fden = np.zeros((4, pc))
+        n4 = 4 * pc
+        fz = np.zeros((FZ_ROWS, n4))
+        lk = np.zeros((6, n4))
+        tw = np.zeros((4, n4))
+        fnum = np.zeros(n4)
+        fden = np.zeros(n4)
+        vb_f = vb.reshape(n4)  # flat views for the fuzzy stages (vb, dd, u are never rebound)
+        dd_f = dd.reshape(n4)
+        u_f = u.reshape(n4)
         m2 = 0
         if fuzzy:
             _fuzzy_pack(surfaces, c0, fz, pc)
@@ -631,10 +646,9 @@ def ride_kernel(
             # 2. command and held value
             if active:
                 if fuzzy:
-                    _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, o0, o1, w00, w01, w10,
-                                 w11, pc)
-                    _fuzzy_gather(flat, m2, o0, o1, w00, w01, w10, w11, fnum, fden, pc)
-                    _fuzzy_divide(fnum, fden, f_max, u, pc)
+                    _fuzzy_place(vb_f, dd_f, inv_vs, inv_as, fz, row_len, tw, lk, n4)
+                    _fuzzy_gather(flat, m2, lk, fnum, fden, n4)
+                    _fuzzy_divide(fnum, fden, f_max, u_f, n4)
                 else:
                     _command(kind, c_sky, c0, vb, u, pc)
                 _hold(u, u_prev, um, extrapolate and k > 0, kind == FUZZY, f_max, pc)
