@@ -1,4 +1,4 @@
-"""evride: ride comfort and battery degradation of a battery-electric vehicle with active suspension.
+"""evride: ride comfort and battery degradation of a BEV with active suspension.
 
 The package implements, and goes past, the study "Integrated Optimization of Ride Comfort and
 Battery Degradation in Pure Electric Vehicles with Active Suspension" (ASE 2026): a backward
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from . import cycles, errors, params  # noqa: E402
-from .config import load_config  # noqa: E402
-from .params import Parameters, get_parameter_set  # noqa: E402
+from . import cycles, errors, params
+from .config import load_config
+from .params import Parameters, get_parameter_set
 
 __all__ = ["Parameters", "Result", "Simulation", "__version__", "cycles", "errors",
            "get_parameter_set", "load_config", "params"]

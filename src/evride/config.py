@@ -63,7 +63,8 @@ def _coerce(value: Any, annotation: Any, key: str) -> Any:
         raise ConfigError(f"{key}: invalid value {value!r} ({msg})") from None
 
 
-def apply_overrides(params: Parameters, overrides: dict[str, Any], *, source: str = "config") -> Parameters:
+def apply_overrides(params: Parameters, overrides: dict[str, Any], *,
+                    source: str = "config") -> Parameters:
     """Return ``params`` with the nested ``overrides`` applied and validated.
 
     Raises

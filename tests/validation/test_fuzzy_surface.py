@@ -10,7 +10,6 @@ measured values (stated in each test) plus a margin, tighter than the requiremen
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from evride.control import fuzzy
 from evride.control.stability import loop_gain

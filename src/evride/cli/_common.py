@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -89,3 +91,37 @@ def _fmt(v: Any) -> str:
             return f"{v:.4e}"
         return f"{v:.4f}".rstrip("0").rstrip(".") if abs(v) < 1e3 else f"{v:.1f}"
     return str(v)
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
+    return v
+
+
+def add_dask_options(p: argparse.ArgumentParser) -> None:
+    """``--dask-workers N | --scheduler ADDR`` (mutually exclusive)."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--dask-workers", metavar="N", type=positive_int, default=None,
+                       help="evaluate on a local Dask cluster of N single-threaded worker "
+                       "processes")
+    where.add_argument("--scheduler", metavar="ADDR", default=None,
+                       help="evaluate on the Dask cluster whose scheduler is at ADDR "
+                       "(tcp://HOST:PORT)")
+
+
+@contextlib.contextmanager
+def dask_client_from_args(args: argparse.Namespace) -> Iterator[Any]:
+    """A Dask client for ``--dask-workers``/``--scheduler``, or ``None`` (in-process)."""
+    if getattr(args, "dask_workers", None) is None and getattr(args, "scheduler", None) is None:
+        yield None
+        return
+    from ..optimize.distributed import dask_client
+
+    with dask_client(scheduler=args.scheduler, n_workers=args.dask_workers) as client:
+        yield client

@@ -9,10 +9,13 @@ from typing import Any
 from .. import cycles as _cycles
 from ._common import (
     add_config_option,
+    add_dask_options,
     add_output_options,
     add_seed_option,
+    dask_client_from_args,
     params_from_args,
     positive_float,
+    positive_int,
     print_json,
 )
 
@@ -35,16 +38,6 @@ _TERMS = (("ride", "w1·RI/RI_ref"), ("travel_front", "w2·ST_f/ST_f,ref"),
           ("qloss", "w5·Q_loss/Q_loss,ref"), ("J", "J"))
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
-    return v
-
-
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``optimize`` sub-command."""
     p = sub.add_parser(
@@ -59,10 +52,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         + " (aliases allowed) or a CSV file")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of the cycle (quick runs)")
-    p.add_argument("--generations", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--generations", type=positive_int, default=None, metavar="N",
                    help="generations, the first being the initial population (default from the "
                         "parameters, 40)")
-    p.add_argument("--population", type=_positive_int, default=None, metavar="M",
+    p.add_argument("--population", type=positive_int, default=None, metavar="M",
                    help="population size (default from the parameters, 40)")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run checkpointed in DIR (same settings required)")
@@ -70,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
+    add_dask_options(p)
     p.set_defaults(func=run)
 
 
@@ -83,11 +77,21 @@ def run(args: argparse.Namespace) -> int:
         cycle = cycle.head(args.duration)
     evaluator = StudyEvaluator(cycle, params, seed=args.seed)
     out = args.out if args.out is not None else args.resume
-    result = optimize_controller(
-        evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
-        progress=False if (args.quiet or args.json) else None,
-        generations=args.generations, population=args.population,
-    )
+    with dask_client_from_args(args) as client:
+        executor = None
+        if client is not None:
+            from ..optimize.distributed import DaskExecutor
+
+            executor = DaskExecutor(evaluator, client=client)
+        try:
+            result = optimize_controller(
+                evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
+                progress=False if (args.quiet or args.json) else None,
+                generations=args.generations, population=args.population, executor=executor,
+            )
+        finally:
+            if executor is not None:
+                executor.close()
     ref, best = result.reference_metrics, result.best_metrics
     if args.json:
         print_json({

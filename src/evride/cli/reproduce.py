@@ -8,7 +8,13 @@ import sys
 import time
 from pathlib import Path
 
-from ._common import add_config_option, add_seed_option, params_from_args
+from ._common import (
+    add_config_option,
+    add_dask_options,
+    add_seed_option,
+    dask_client_from_args,
+    params_from_args,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -29,6 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="drive cycles (default: udds nedc wltc3b; aliases such as wltc3 work)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bars or stage messages on stderr")
+    add_dask_options(p)
     p.set_defaults(func=run)
 
 
@@ -47,8 +54,16 @@ def run(args: argparse.Namespace) -> int:
         log.addHandler(handler)
         log.setLevel(logging.INFO)
     try:
-        result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
-                           quick=args.quick, progress=not args.quiet)
+        with dask_client_from_args(args) as client:
+            executor = None
+            if client is not None:
+                from ..optimize.distributed import DaskExecutor
+
+                def executor(ev):  # type: ignore[no-untyped-def]  # one executor per cycle
+                    return DaskExecutor(ev, client=client)
+
+            result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
+                               quick=args.quick, progress=not args.quiet, executor=executor)
     finally:
         if handler is not None:
             logging.getLogger("evride.study").removeHandler(handler)

@@ -3,23 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any, TextIO
 
-
-def _positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 1")
-    return v
+from ._common import add_dask_options, dask_client_from_args
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -34,12 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="sweep TOML file")
     p.add_argument("--out", metavar="DIR", type=Path, default=None,
                    help="results folder (default: sweep-<config stem>/ in the working folder)")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--dask-workers", metavar="N", type=_positive_int, default=None,
-                       help="run on a local Dask cluster of N single-threaded worker processes")
-    where.add_argument("--scheduler", metavar="ADDR", default=None,
-                       help="run on the Dask cluster whose scheduler is at ADDR "
-                       "(tcp://HOST:PORT)")
+    add_dask_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=run)
 
@@ -74,17 +58,6 @@ def _duration(s: float) -> str:
     return f"{s // 3600:.0f} h {s % 3600 / 60:02.0f} min"
 
 
-@contextlib.contextmanager
-def _client(args: argparse.Namespace) -> Iterator[Any]:
-    if args.dask_workers is None and args.scheduler is None:
-        yield None
-        return
-    from ..optimize.distributed import dask_client
-
-    with dask_client(scheduler=args.scheduler, n_workers=args.dask_workers) as client:
-        yield client
-
-
 def run(args: argparse.Namespace) -> int:
     """Load the sweep, run the missing points, print a summary."""
     from ..sweep import load_sweep, run_sweep
@@ -93,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path(f"sweep-{args.config.stem}")
     progress = None if args.quiet or not sys.stderr.isatty() else _Progress(sys.stderr)
     try:
-        with _client(args) as client:
+        with dask_client_from_args(args) as client:
             result = run_sweep(spec, out, client=client, progress=progress)
     finally:
         if progress is not None:

@@ -16,7 +16,8 @@ from .cycle import DriveCycle
 
 #: canonical name -> (file, description)
 BUILTIN_CYCLES: dict[str, tuple[str, str]] = {
-    "udds": ("udds.csv", "EPA Urban Dynamometer Driving Schedule (FTP-72 / LA-4), 40 CFR 86 App. I"),
+    "udds": ("udds.csv",
+             "EPA Urban Dynamometer Driving Schedule (FTP-72 / LA-4), 40 CFR 86 App. I"),
     "nedc": ("nedc.csv", "NEDC, 4 x ECE-15 + EUDC, UNECE R83 Annex 4a"),
     "wltc3b": ("wltc_class3.csv", "WLTC class 3b, UN GTR 15 Annex 1"),
 }
@@ -74,7 +75,8 @@ def load(name_or_path: str | Path, *, speed_unit: str | None = None) -> DriveCyc
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
     raise DataError(
         f"unknown cycle {str(name_or_path)!r}{hint}; allowed: {', '.join(builtin_names())} "
-        f"(aliases {', '.join(a for a in names if a not in BUILTIN_CYCLES)}) or a path to a .csv file"
+        f"(aliases {', '.join(a for a in names if a not in BUILTIN_CYCLES)}) "
+        "or a path to a .csv file"
     )
 
 

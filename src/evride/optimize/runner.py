@@ -188,7 +188,7 @@ def _sampling_with(seeded: np.ndarray, local_fraction: float = 0.0,
             X = xl + (xu - xl) * random_state.random((n_samples, problem.n_var))
             noise = random_state.standard_normal((n_samples, problem.n_var))
             k = min(len(seeded), n_samples)
-            n_local = min(int(round(local_fraction * n_samples)), n_samples - k)
+            n_local = min(round(local_fraction * n_samples), n_samples - k)
             if n_local > 0 and local_spread > 0:
                 rows = slice(k, k + n_local)
                 X[rows] = np.clip(seeded[0] + local_spread * noise[rows], xl, xu)

@@ -16,7 +16,8 @@ def check_finite(obj: Any, *names: str) -> None:
     """Raise :class:`ParameterError` unless each named float field is finite."""
     for name in names:
         value = getattr(obj, name)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        if (not isinstance(value, (int, float)) or isinstance(value, bool)
+                or not math.isfinite(value)):
             raise ParameterError(f"{_fmt(obj, name)} must be a finite number")
 
 
@@ -38,7 +39,7 @@ def check_nonnegative(obj: Any, *names: str) -> None:
 
 def check_range(obj: Any, name: str, lo: float, hi: float, *, lo_open: bool = False,
                 hi_open: bool = False) -> None:
-    """Raise :class:`ParameterError` unless ``lo <= value <= hi`` (optionally open ends)."""
+    """Raise :class:`ParameterError` unless ``lo <= value <= hi`` (ends optionally open)."""
     check_finite(obj, name)
     v = getattr(obj, name)
     bad = (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi)
@@ -52,4 +53,6 @@ def check_choice(obj: Any, name: str, choices: tuple[str, ...]) -> None:
     """Raise :class:`ParameterError` unless the named field is one of ``choices``."""
     v = getattr(obj, name)
     if v not in choices:
-        raise ParameterError(f"{_fmt(obj, name)} is not allowed; choose one of {', '.join(choices)}")
+        raise ParameterError(
+            f"{_fmt(obj, name)} is not allowed; choose one of {', '.join(choices)}"
+        )

@@ -31,7 +31,8 @@ class ControlParams:
         (up to ≈ 27 at gene-box corners with the narrowest input-2 sets), so the acceleration
         loop gain g = F_max·max|∂S/∂Dd|·λ_max(A)/a_s (:func:`evride.control.stability.loop_gain`,
         λ_max(A) = 1/215 kg, the roll mode) is ≈ 0.31 for the default controller and stays below 1
-        over the whole gene box (≈ 0.96 at its worst corners; 120 m/s² gave 1.04 there). The price: on class A–B roads (0.3–1.5 m/s²)
+        over the whole gene box (≈ 0.96 at its worst corners; 120 m/s² gave 1.04 there).
+        The price: on class A–B roads (0.3–1.5 m/s²)
         Dd uses only ~1 % of its range; a scale of a few m/s² would give g ≈ 7 and a
         chattering loop.
     fuzzy_max_force_N : float
