@@ -27,21 +27,11 @@ import sys
 import time
 from pathlib import Path
 
+from _machine import cpu_model  # benchmarks/ is on sys.path when a script runs
+
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "bench_memory.json"
 TARGET_MB = 1500.0  # 1.5 GB, in MB of 10^6 bytes
-
-
-def cpu_model() -> str:
-    """``lscpu`` model name (or the platform's processor string)."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return platform.processor() or "unknown"
 
 
 def _rss_mb() -> float:

@@ -34,21 +34,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from _machine import cpu_model  # benchmarks/ is on sys.path when a script runs
+
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "bench_reproduce.json"
 TARGETS_S = {"default": 120.0, "cold": 30.0}
-
-
-def cpu_model() -> str:
-    """``lscpu`` model name (or the platform's processor string)."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return platform.processor() or "unknown"
 
 
 def reproduce(args: list[str], env: dict[str, str] | None = None) -> dict:

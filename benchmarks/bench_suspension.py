@@ -43,6 +43,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _machine import cpu_model  # benchmarks/ is on sys.path when a script runs
 
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "bench_suspension.json"
@@ -59,18 +60,6 @@ _COMPILE_SNIPPET = (
     "import evride.suspension as s; t1 = time.perf_counter(); s.compile_kernels(); "
     "t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
 )
-
-
-def cpu_model() -> str:
-    """``lscpu`` model name (or the platform's processor string)."""
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        for line in out.splitlines():
-            if line.startswith("Model name:"):
-                return line.split(":", 1)[1].strip()
-    except (OSError, subprocess.CalledProcessError):
-        pass
-    return platform.processor() or "unknown"
 
 
 def compile_times() -> dict[str, float]:
