@@ -40,6 +40,7 @@ import numpy.typing as npt
 import scipy.signal
 
 from .errors import DataError, ParameterError
+from .params._checks import check_time_step
 
 __all__ = [
     "K_PITCH_M_PER_RAD",
@@ -211,14 +212,6 @@ def analog_sections(name: str) -> list[tuple[np.ndarray, np.ndarray]]:
     return sections
 
 
-def _check_dt(dt_s: float) -> float:
-    try:
-        dt = float(dt_s)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"dt_s={dt_s!r} must be a finite number of seconds > 0") from exc
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ParameterError(f"dt_s={dt_s!r} must be a finite number of seconds > 0")
-    return dt
 
 
 def _as_frequencies(f_Hz: npt.ArrayLike) -> np.ndarray:
@@ -265,7 +258,7 @@ def weighting_sos(name: str, dt_s: float, prewarp_Hz: float | None = None) -> np
     |W| is well under 2 % (validated in ``tests/validation/test_iso2631_weighting.py``).
     The filter assumes zero initial state: signals that are deviations from equilibrium.
     """
-    dt = _check_dt(dt_s)
+    dt = check_time_step(dt_s)
     params = weighting_params(name)
     fs = 1.0 / dt
     nyquist = 0.5 * fs
@@ -385,7 +378,7 @@ def weighted_rms(
         raise ParameterError("signal must hold at least one sample along its last axis")
     if not np.all(np.isfinite(x)):
         raise ParameterError("signal must contain only finite values")
-    dt = _check_dt(dt_s)
+    dt = check_time_step(dt_s)
     sos = weighting_sos(name, dt)
     settle = float(settle_s)
     n = x.shape[-1]

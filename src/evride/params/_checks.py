@@ -56,3 +56,14 @@ def check_choice(obj: Any, name: str, choices: tuple[str, ...]) -> None:
         raise ParameterError(
             f"{_fmt(obj, name)} is not allowed; choose one of {', '.join(choices)}"
         )
+
+
+def check_time_step(dt_s: Any, name: str = "dt_s") -> float:
+    """Return ``dt_s`` as a float, or raise :class:`ParameterError` unless it is finite and > 0."""
+    try:
+        dt = float(dt_s)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(f"{name}={dt_s!r} must be a finite number of seconds > 0") from exc
+    if not math.isfinite(dt) or dt <= 0.0:
+        raise ParameterError(f"{name}={dt_s!r} must be a finite number of seconds > 0")
+    return dt

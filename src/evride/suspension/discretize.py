@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ..errors import ParameterError
+from ..params._checks import check_time_step
 from .fullcar import N_DOF, N_STATE, FullCarModel, contact_of_mode
 
 __all__ = [
@@ -140,7 +140,7 @@ def discretize_mode(model: FullCarModel, dt_s: float, mode: int = 0
     phi, gamma_u, gamma_r0, gamma_r1, gamma_c : numpy.ndarray
         (18, 18), (18, 4), (18, 4), (18, 4), (18,).
     """
-    dt = _check_dt(dt_s)
+    dt = check_time_step(dt_s)
     A, B, Bz, g = model.state_space(contact_of_mode(mode))
     n = N_STATE
     iu, iz, i_s, ic = n, n + 4, n + 8, n + 12
@@ -179,7 +179,7 @@ def discretize(model: FullCarModel, dt_s: float, *, liftoff: bool) -> DiscretePl
     -------
     DiscretePlant
     """
-    dt = _check_dt(dt_s)
+    dt = check_time_step(dt_s)
     n_modes = 16 if liftoff else 1
     mats = [discretize_mode(model, dt, m) for m in range(n_modes)]
     stack = [np.ascontiguousarray(np.stack([mm[i] for mm in mats])) for i in range(5)]
@@ -328,11 +328,3 @@ def kernel_matrices(plant: DiscretePlant) -> KernelMatrices:
     )
 
 
-def _check_dt(dt_s: float) -> float:
-    try:
-        dt = float(dt_s)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"dt_s={dt_s!r} must be a finite number of seconds > 0") from exc
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ParameterError(f"dt_s={dt_s!r} must be a finite number of seconds > 0")
-    return dt
