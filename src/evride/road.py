@@ -36,6 +36,7 @@ import scipy.fft
 
 from .cycles import DriveCycle
 from .errors import DataError, ParameterError
+from .params._checks import positive_value
 from .params.road import STOP_HANDLING, RoadParams
 
 __all__ = [
@@ -553,8 +554,8 @@ def wheel_inputs(
     ``"hold"`` the input at t = 0 is the elevation at the start position, so the suspension
     should start from its static equilibrium on ``z_m[0]``.
     """
-    dt = _positive(dt_s, "dt_s", "s")
-    wheelbase = _positive(wheelbase_m, "wheelbase_m", "m")
+    dt = positive_value(dt_s, "dt_s", "s")
+    wheelbase = positive_value(wheelbase_m, "wheelbase_m", "m")
     if stop_handling not in STOP_HANDLING:
         raise ParameterError(
             f"stop_handling={stop_handling!r} is not allowed; choose one of "
@@ -612,17 +613,7 @@ def make_profile_for_cycle(
     """
     if road.profile_csv:
         return load_profile_csv(road.profile_csv)
-    wheelbase = _positive(wheelbase_m, "wheelbase_m", "m")
+    wheelbase = positive_value(wheelbase_m, "wheelbase_m", "m")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     length = float(cycle.distance_m[-1]) + wheelbase + 10.0
     return iso8608_profile(length, road, rng)
-
-
-def _positive(value: float, name: str, unit: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name}={value!r} must be a finite number > 0 {unit}") from exc
-    if not math.isfinite(v) or v <= 0.0:
-        raise ParameterError(f"{name}={value!r} must be a finite number > 0 {unit}")
-    return v

@@ -58,12 +58,18 @@ def check_choice(obj: Any, name: str, choices: tuple[str, ...]) -> None:
         )
 
 
-def check_time_step(dt_s: Any, name: str = "dt_s") -> float:
-    """Return ``dt_s`` as a float, or raise :class:`ParameterError` unless it is finite and > 0."""
+def positive_value(value: Any, name: str, unit: str = "") -> float:
+    """Return ``value`` as a float, or raise :class:`ParameterError` unless it is finite and > 0."""
+    suffix = f" {unit}" if unit else ""
     try:
-        dt = float(dt_s)
+        v = float(value)
     except (TypeError, ValueError) as exc:
-        raise ParameterError(f"{name}={dt_s!r} must be a finite number of seconds > 0") from exc
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise ParameterError(f"{name}={dt_s!r} must be a finite number of seconds > 0")
-    return dt
+        raise ParameterError(f"{name}={value!r} must be a finite number > 0{suffix}") from exc
+    if not math.isfinite(v) or v <= 0.0:
+        raise ParameterError(f"{name}={value!r} must be a finite number > 0{suffix}")
+    return v
+
+
+def check_time_step(dt_s: Any, name: str = "dt_s") -> float:
+    """A time step in seconds, finite and > 0 (see :func:`positive_value`)."""
+    return positive_value(dt_s, name, "s")
