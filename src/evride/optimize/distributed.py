@@ -58,11 +58,26 @@ from ..errors import ParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client, Future, LocalCluster
 
-__all__ = ["DaskExecutor", "dask_client", "start_local_cluster"]
+__all__ = ["DaskExecutor", "dask_client", "require_distributed", "start_local_cluster"]
 
 logger = logging.getLogger(__name__)
 
 _SCHEMES = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+
+
+def require_distributed() -> None:
+    """Raise a one-line :class:`ParameterError` when the optional Dask extra is missing.
+
+    ``dask[distributed]`` is an extra (``pip install "evride[dask]"``): the in-process
+    executor needs nothing of it, so a plain install stays lean.
+    """
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise ParameterError(
+            "Dask execution (--dask-workers/--scheduler) needs the optional dependency "
+            "dask[distributed]; install it with: pip install 'evride[dask]'"
+        ) from None
 
 
 def _positive_int(value: Any, name: str) -> int:
@@ -102,6 +117,7 @@ def start_local_cluster(n_workers: int) -> LocalCluster:
     clusters on a shared machine), and the memory limit is dask's ``"auto"`` (the system
     memory split evenly between the workers).
     """
+    require_distributed()
     from distributed import LocalCluster
 
     n = _positive_int(n_workers, "n_workers")
@@ -148,6 +164,7 @@ def dask_client(*, scheduler: str | None = None, n_workers: int | None = None,
 
 def _connect(scheduler: str | None, n_workers: int | None,
              connect_timeout_s: float) -> tuple[Client, LocalCluster | None]:
+    require_distributed()
     from distributed import Client
 
     if scheduler is not None and n_workers is not None:
