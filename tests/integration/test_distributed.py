@@ -27,6 +27,8 @@ from evride.optimize.distributed import DaskExecutor, dask_client, start_local_c
 # import: ship its code by value.
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
 
+pytestmark = pytest.mark.slow  # Dask LocalCluster of worker processes
+
 N_WORKERS = 2
 
 

@@ -154,6 +154,7 @@ def test_damaged_record_is_recomputed(sim_result: Any, sim_spec: Any, tmp_path: 
     _assert_tables_equal(res.table, sim_result.table)
 
 
+@pytest.mark.slow
 def test_sweep_on_dask_equals_in_process(sim_result: Any, sim_spec: Any, cluster: Any,
                                          tmp_path: Path) -> None:
     from distributed import Client
@@ -164,6 +165,7 @@ def test_sweep_on_dask_equals_in_process(sim_result: Any, sim_spec: Any, cluster
     _assert_tables_equal(res.table, sim_result.table)
 
 
+@pytest.mark.slow
 def test_optimize_mode_in_process_and_on_dask(cluster: Any, tmp_path: Path) -> None:
     from distributed import Client
 

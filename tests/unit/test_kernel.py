@@ -282,6 +282,7 @@ def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
     assert ser.metrics.diverged[0] and np.all(np.isfinite(ser.signals["z_body_m"]))
 
 
+@pytest.mark.slow
 def test_midstep_extrapolation_is_second_order() -> None:
     # A smooth road (sum of sines, exactly representable at every step) isolates the error of
     # holding the command over the step: with the mid-step extrapolation it falls as dt²,

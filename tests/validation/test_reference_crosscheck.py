@@ -35,6 +35,8 @@ from evride.road import iso8608_profile
 from evride.suspension import controller_from_name, prepare_ride, run_ride_single
 from evride.suspension.reference import simulate_reference
 
+pytestmark = pytest.mark.slow  # SciPy solve_ivp reference runs
+
 SPEED_M_PER_S = 15.0
 HORIZON_S = 3.0
 OUTPUT_DT_S = 0.002

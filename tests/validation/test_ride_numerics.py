@@ -68,6 +68,7 @@ def convergence_runs(paper):
 
 
 @pytest.mark.parametrize("controller", ["fuzzy", "skyhook"])
+@pytest.mark.slow
 def test_halving_the_step_changes_ri_and_travel_by_less_than_1_percent(convergence_runs,
                                                                         controller):
     coarse, fine = convergence_runs[controller, 0.002], convergence_runs[controller, 0.001]
@@ -78,6 +79,7 @@ def test_halving_the_step_changes_ri_and_travel_by_less_than_1_percent(convergen
 
 
 @pytest.mark.parametrize("controller", ["fuzzy", "skyhook"])
+@pytest.mark.slow
 def test_ride_index_converges_at_second_order(convergence_runs, controller):
     ri = [convergence_runs[controller, dt][0] for dt in (0.002, 0.001, 0.0005)]
     ratio = (ri[0] - ri[1]) / (ri[1] - ri[2])

@@ -163,6 +163,7 @@ def full_car_runs(params_b):
 
 
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
+@pytest.mark.slow
 def test_full_car_kernel_matches_stationary_theory(params_b, full_car_runs, controller):
     road = params_b.road
     pred = theory.full_car_stationary_rms(
@@ -184,6 +185,7 @@ def test_full_car_kernel_matches_stationary_theory(params_b, full_car_runs, cont
 
 
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
+@pytest.mark.slow
 def test_full_car_kernel_matches_realised_road_exactly(full_car_runs, controller):
     for seed in SEEDS:
         ms, realised, _ = full_car_runs[controller, seed]
