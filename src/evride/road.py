@@ -8,6 +8,7 @@ DESIGN §4 (road and stops rows), paper §2.3, MODEL_FACTS §2.
 * :func:`load_profile_csv` reads a measured profile.
 * :func:`wheel_inputs` turns a profile and a drive cycle into the four road inputs z_r,i(t) on
   the simulation time grid: front wheels at the travelled distance x(t), rear wheels at x − L.
+* :func:`stop_ramp_envelope` is the distance envelope of ``stop_handling="ramp"``.
 
 Examples
 --------
@@ -50,6 +51,7 @@ __all__ = [
     "iso8608_variance_m2",
     "load_profile_csv",
     "make_profile_for_cycle",
+    "stop_ramp_envelope",
     "wheel_inputs",
 ]
 
@@ -303,12 +305,13 @@ def iso8608_variance_m2(road: RoadParams) -> float:
     Parameters
     ----------
     road : RoadParams
+        Gd(n0) is ``road.effective_gd_n0_m3`` (the ``gd_n0_m3`` override or the class value).
 
     Returns
     -------
     float
     """
-    g0 = gd_n0_m3(road.iso_class, road.psd_level)
+    g0 = road.effective_gd_n0_m3
     return float(_psd_integral(np.array(road.n_min_cycles_per_m),
                                np.array(road.n_max_cycles_per_m), g0, road.waviness))
 
@@ -322,7 +325,8 @@ def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator)
         Minimum profile length, m (> 0). The generated profile is at least this long (the
         sample count is rounded up to a fast FFT length).
     road : RoadParams
-        Class, PSD level, waviness, band [n_min, n_max] and spacing.
+        Gd(n0) (``road.effective_gd_n0_m3``: the ``gd_n0_m3`` override, else the class and PSD
+        level), waviness, band [n_min, n_max] and spacing.
     rng : numpy.random.Generator
         Source of the random phases; the same generator state gives the same profile.
 
@@ -352,6 +356,10 @@ def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator)
     1/length (profile shorter than 1/n_min) is lumped into the lowest harmonic. The sum of many
     independent random-phase harmonics is close to Gaussian. The Nyquist bin (n = 1/(2Δx)) is
     not used: a single cosine there has a phase-dependent variance.
+
+    The phases do not depend on Gd(n0) and every amplitude is ∝ √Gd(n0): with the same
+    generator state, scaling Gd(n0) by c scales the whole profile by √c (bit for bit when c is
+    a power of 4, because scaling by a power of 2 commutes with floating-point rounding).
     """
     length = float(length_m)
     if not math.isfinite(length) or length <= 0.0:
@@ -361,7 +369,7 @@ def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator)
             f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)); got "
             f"{type(rng).__name__}"
         )
-    g0 = gd_n0_m3(road.iso_class, road.psd_level)
+    g0 = road.effective_gd_n0_m3
     dx = road.spacing_m
     # At least 8 samples, an even fast FFT length so that k = 1 … M/2 − 1 are full harmonics.
     m = max(8, math.ceil(length / dx - 1e-9))
@@ -384,10 +392,13 @@ def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator)
         spectrum = np.zeros(m // 2 + 1, dtype=np.complex128)
         spectrum[1 : m // 2] = 0.5 * m * amplitude * np.exp(1j * phi)
         tracks.append(np.fft.irfft(spectrum, n=m))
+    if road.gd_n0_m3 > 0.0:
+        roughness = f"ISO 8608 PSD (gd_n0_m3 override: Gd(n0) = {g0:.6g} m^3"
+    else:
+        roughness = f"ISO 8608 class {road.iso_class} ({road.psd_level} Gd(n0) = {g0:.6g} m^3"
     source = (
-        f"ISO 8608 class {road.iso_class} ({road.psd_level} Gd(n0) = {g0:.6g} m^3, "
-        f"w = {road.waviness:g}, n = {road.n_min_cycles_per_m:g}–{road.n_max_cycles_per_m:g} "
-        f"cycles/m, dx = {dx:g} m, random-phase IFFT)"
+        f"{roughness}, w = {road.waviness:g}, n = {road.n_min_cycles_per_m:g}–"
+        f"{road.n_max_cycles_per_m:g} cycles/m, dx = {dx:g} m, random-phase IFFT)"
     )
     return RoadProfile(np.arange(m) * dx, tracks[0], tracks[1], source=source)
 
@@ -505,6 +516,68 @@ def load_profile_csv(path: str | PathLike[str]) -> RoadProfile:
 # Wheel inputs
 
 
+def stop_ramp_envelope(
+    distance_m: npt.ArrayLike, stopped: npt.ArrayLike, ramp_distance_m: float
+) -> np.ndarray:
+    """Envelope g ∈ [0, 1] of ``stop_handling="ramp"``, a function of travelled distance.
+
+    Parameters
+    ----------
+    distance_m : array_like
+        (n,) travelled distance x of the samples, m, non-decreasing (a vehicle's x(t)).
+    stopped : array_like of bool
+        (n,) True where the vehicle counts as stopped (v < threshold).
+    ramp_distance_m : float
+        D, m (> 0): the travel over which the envelope goes from 0 to 1.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) g = min(1, d/D), where d is the distance from x to the nearest stretch of road
+        covered while stopped (each run of consecutive stopped samples covers [x_first,
+        x_last]; the vehicle may creep a few mm below the threshold). g is exactly 0 on
+        stopped samples and exactly 1 at d ≥ D. With no stopped sample g is 1 everywhere.
+
+    Raises
+    ------
+    ParameterError
+        Shapes differ, non-finite or decreasing distance, or D not finite and > 0.
+
+    Notes
+    -----
+    Taking the nearest stop is the min of the single-stop ramps min(1, d_k/D), so ramps of
+    stops closer than 2D overlap without a jump. The envelope is linear in distance: of all
+    monotone fades from 0 to 1 over D it has the smallest largest slope, 1/D, so it adds the
+    least to the peak road velocity; its two kinks only bend dz/dx, as the linear
+    interpolation of the profile already does at every sample.
+    """
+    d_ramp = positive_value(ramp_distance_m, "ramp_distance_m", "m")
+    x = np.asarray(distance_m, dtype=np.float64)
+    mask = np.asarray(stopped, dtype=bool)
+    if x.ndim != 1 or mask.shape != x.shape:
+        raise ParameterError(
+            f"distance_m and stopped must be 1-D of equal length; got shapes {x.shape} and "
+            f"{mask.shape}"
+        )
+    if not np.all(np.isfinite(x)) or np.any(np.diff(x) < 0.0):
+        raise ParameterError("distance_m must be finite and non-decreasing")
+    g = np.ones(x.size)
+    if not mask.any():
+        return g
+    # Runs of consecutive stopped samples → road stretches [a_k, b_k], sorted and disjoint
+    # (moving samples in between advance x), so only the stretch ending at or after x and the
+    # one before it can be nearest.
+    edges = np.diff(mask.astype(np.int8), prepend=np.int8(0), append=np.int8(0))
+    first = np.flatnonzero(edges == 1)
+    last = np.flatnonzero(edges == -1) - 1
+    a, b = x[first], x[last]
+    k = np.searchsorted(b, x, side="left")  # first stretch with b_k >= x
+    after = np.where(k < a.size, np.maximum(a[np.minimum(k, a.size - 1)] - x, 0.0), math.inf)
+    before = np.where(k > 0, x - b[np.maximum(k - 1, 0)], math.inf)
+    np.minimum(np.minimum(after, before) / d_ramp, 1.0, out=g)
+    return g
+
+
 def wheel_inputs(
     cycle: DriveCycle,
     profile: RoadProfile,
@@ -512,6 +585,7 @@ def wheel_inputs(
     wheelbase_m: float,
     stop_handling: str = "zero",
     stop_speed_threshold_m_per_s: float = 0.1,
+    stop_ramp_distance_m: float = 5.0,
 ) -> WheelInputs:
     """Road elevation under the four wheels over a drive cycle, at the simulation step.
 
@@ -527,9 +601,13 @@ def wheel_inputs(
         L, m (> 0): the rear wheels are at x − L.
     stop_handling : str
         ``"zero"`` (paper §2.3): all four inputs are 0 while v < threshold. ``"hold"``
-        (physical): the wheels keep the elevation they stand on.
+        (physical): the wheels keep the elevation they stand on. ``"ramp"``: all four inputs
+        are 0 while v < threshold and are faded to 0 before and from 0 after each stop over
+        ``stop_ramp_distance_m`` of travel (:func:`stop_ramp_envelope`), with no step.
     stop_speed_threshold_m_per_s : float
         Stop threshold, m/s (≥ 0; paper 0.1 m/s).
+    stop_ramp_distance_m : float
+        D of ``"ramp"``, m (finite and > 0; unused by the other methods).
 
     Returns
     -------
@@ -539,7 +617,8 @@ def wheel_inputs(
     Raises
     ------
     ParameterError
-        Non-positive step or wheelbase, unknown stop handling, negative threshold.
+        Non-positive step, wheelbase or ramp distance, unknown stop handling, negative
+        threshold.
 
     Notes
     -----
@@ -550,9 +629,15 @@ def wheel_inputs(
 
     With ``"zero"`` each input jumps between 0 and the local elevation (up to a few cm on a
     class C road) whenever the speed crosses the threshold: a step input to the suspension at
-    every stop and start. That is what the paper does; it is kept as is, not smoothed. With
-    ``"hold"`` the input at t = 0 is the elevation at the start position, so the suspension
-    should start from its static equilibrium on ``z_m[0]``.
+    every stop and start. That is what the paper does; it is kept as is (``"ramp"`` is the
+    step-free variant). With ``"hold"`` the input at t = 0 is the elevation at the start
+    position, so the suspension should start from its static equilibrium on ``z_m[0]``.
+
+    With ``"ramp"`` every input is multiplied by g(x(t)) of :func:`stop_ramp_envelope`. Each
+    wheel's fade is measured along its own path from where that wheel stands at the stops;
+    the rear wheels stand exactly L behind the front ones, so their envelope at x − L is the
+    same g(x) and all four inputs are 0 together while stopped. Per step the input then
+    changes by at most (max|dz/dx| + max|z|/D)·v_max·dt (profile slope plus ramp slope).
     """
     dt = positive_value(dt_s, "dt_s", "s")
     wheelbase = positive_value(wheelbase_m, "wheelbase_m", "m")
@@ -561,6 +646,7 @@ def wheel_inputs(
             f"stop_handling={stop_handling!r} is not allowed; choose one of "
             f"{', '.join(STOP_HANDLING)}"
         )
+    ramp_distance = positive_value(stop_ramp_distance_m, "stop_ramp_distance_m", "m")
     threshold = float(stop_speed_threshold_m_per_s)
     if not math.isfinite(threshold) or threshold < 0.0:
         raise ParameterError(
@@ -582,6 +668,8 @@ def wheel_inputs(
     z[:, 3] = profile.elevation(x - wheelbase, "right")
     if stop_handling == "zero":
         z[v < threshold, :] = 0.0
+    elif stop_handling == "ramp":
+        z *= stop_ramp_envelope(x, v < threshold, ramp_distance)[:, None]
     # Left writeable on purpose: numba kernels with explicit array signatures reject read-only
     # arrays, and these are handed straight to the suspension kernel.
     return WheelInputs(time_s=t, speed_m_per_s=v, distance_m=x, z_m=z)

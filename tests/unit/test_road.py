@@ -109,6 +109,64 @@ def test_missing_class_limit_raises(cls, level):
                              np.random.default_rng(0))
 
 
+# ----------------------------------------------------------------------------- Gd(n0) override
+
+
+def test_effective_gd_n0_is_the_class_value_unless_overridden():
+    assert RoadParams(iso_class="C").effective_gd_n0_m3 == road.gd_n0_m3("C")
+    assert RoadParams(iso_class="D", psd_level="upper").effective_gd_n0_m3 == road.gd_n0_m3(
+        "D", "upper")
+    # An override replaces class and level, even a level the class lacks.
+    assert RoadParams(iso_class="A", psd_level="lower", gd_n0_m3=3e-5).effective_gd_n0_m3 == 3e-5
+    with pytest.raises(ParameterError, match="class A has no lower limit"):
+        _ = RoadParams(iso_class="A", psd_level="lower").effective_gd_n0_m3
+
+
+def test_gd_n0_override_scales_the_profile_by_its_square_root():
+    g_a = road.gd_n0_m3("A")
+    rng = np.random.default_rng
+    base = road.iso8608_profile(800.0, RoadParams(iso_class="A"), rng(7))
+    four = road.iso8608_profile(800.0, RoadParams(iso_class="A", gd_n0_m3=4.0 * g_a), rng(7))
+    # Same phases, every amplitude × 2; a power-of-2 scaling commutes with each rounding in the
+    # closed-form powers, the square root and the inverse FFT, so the factor is exact.
+    np.testing.assert_array_equal(four.left_m, 2.0 * base.left_m)
+    np.testing.assert_array_equal(four.right_m, 2.0 * base.right_m)
+    assert "gd_n0_m3 override" in four.source
+    # Any other factor: √c up to rounding (a few ulp; 1e-12 relative is ample).
+    three = road.iso8608_profile(800.0, RoadParams(gd_n0_m3=3.0 * g_a), rng(7))
+    np.testing.assert_allclose(three.left_m, math.sqrt(3.0) * base.left_m, rtol=1e-12,
+                               atol=1e-12 * np.max(np.abs(three.left_m)))
+
+
+def test_gd_n0_override_variance_matches_closed_form():
+    params = RoadParams(gd_n0_m3=1e-4)
+    expected = 1e-4 * 0.1**2 * (1.0 / 0.01 - 1.0 / 10.0)  # ∫Gd(n0)(n0/n)² dn over 0.01–10
+    assert road.iso8608_variance_m2(params) == pytest.approx(expected, rel=1e-12)
+    # The harmonics are orthogonal on the grid and their powers partition the band, so the
+    # realised mean square equals the integral up to rounding: 1e-9 relative.
+    p = road.iso8608_profile(3000.0, params, np.random.default_rng(2))
+    for z in (p.left_m, p.right_m):
+        assert np.mean(z**2) == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"gd_n0_m3": -1e-6}, r"RoadParams.gd_n0_m3=-1e-06 must be >= 0"),
+        ({"gd_n0_m3": math.inf}, r"RoadParams.gd_n0_m3=inf must be a finite number"),
+        ({"gd_n0_m3": math.nan}, r"RoadParams.gd_n0_m3=nan must be a finite number"),
+        ({"stop_ramp_distance_m": 0.0}, r"RoadParams.stop_ramp_distance_m=0.0 must be > 0"),
+        ({"stop_ramp_distance_m": -5.0}, r"RoadParams.stop_ramp_distance_m=-5.0 must be > 0"),
+        ({"stop_ramp_distance_m": math.nan}, r"stop_ramp_distance_m=nan must be a finite"),
+        ({"stop_handling": "fade"}, r"stop_handling='fade' is not allowed.*zero, hold, ramp"),
+    ],
+)
+def test_road_params_rejects_bad_new_values(kwargs, match):
+    with pytest.raises(ParameterError, match=match) as info:
+        RoadParams(**kwargs)
+    assert "\n" not in str(info.value)
+
+
 def test_profile_argument_errors():
     with pytest.raises(ParameterError, match="length_m"):
         road.iso8608_profile(0.0, RoadParams(), np.random.default_rng(0))
@@ -251,14 +309,108 @@ def test_stop_handling_zero_and_hold(iso_profile):
     assert np.all(zero.z_m[k - 1] == hold.z_m[k - 1]) and np.all(zero.z_m[k] == 0.0)
 
 
+# ----------------------------------------------------------------------------- ramp
+
+
+def test_stop_ramp_envelope_values():
+    # Two stops: creeping over [10, 10.004] m, then standing at 16 m; D = 5 m, so their ramps
+    # overlap between 10.004 and 16 m and the nearer stop wins.
+    x = np.array([0.0, 5.0, 7.5, 10.0, 10.002, 10.004, 12.0, 13.0, 15.0, 16.0, 16.0, 18.5, 30.0])
+    stopped = np.array([0, 0, 0, 1, 1, 1, 0, 0, 0, 1, 1, 0, 0], dtype=bool)
+    g = road.stop_ramp_envelope(x, stopped, 5.0)
+    expected = [1.0, 1.0, 0.5, 0.0, 0.0, 0.0, (12.0 - 10.004) / 5,
+                (13.0 - 10.004) / 5, 0.2, 0.0, 0.0, 0.5, 1.0]
+    np.testing.assert_allclose(g, expected, rtol=0, atol=1e-15)
+    assert np.all(g[stopped] == 0.0) and g[0] == 1.0 and g[-1] == 1.0
+    # Equal to the min over the single-stop ramps.
+    single = [np.minimum(1.0, np.maximum.reduce([a - x, 0 * x, x - b]) / 5.0)
+              for a, b in ((10.0, 10.004), (16.0, 16.0))]
+    np.testing.assert_array_equal(g, np.minimum(*single))
+    np.testing.assert_array_equal(road.stop_ramp_envelope(x, np.zeros(x.size, bool), 5.0), 1.0)
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        ((np.arange(3.0), np.zeros(2, bool), 5.0), "equal length"),
+        ((np.array([0.0, 2.0, 1.0]), np.zeros(3, bool), 5.0), "non-decreasing"),
+        ((np.arange(3.0), np.zeros(3, bool), 0.0), "ramp_distance_m=0.0"),
+    ],
+)
+def test_stop_ramp_envelope_errors(args, match):
+    with pytest.raises(ParameterError, match=match):
+        road.stop_ramp_envelope(*args)
+
+
+def test_stop_handling_ramp_on_stop_go(iso_profile):
+    cyc = _stop_go_cycle()
+    hold = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "hold", 0.1)
+    ramp = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "ramp", 0.1, stop_ramp_distance_m=4.0)
+    stopped = ramp.speed_m_per_s < 0.1
+    np.testing.assert_array_equal(ramp.z_m[stopped], 0.0)
+    # All four wheels, rear included, are scaled by the same g(x(t)).
+    g = road.stop_ramp_envelope(ramp.distance_m, stopped, 4.0)
+    np.testing.assert_array_equal(ramp.z_m, hold.z_m * g[:, None])
+    far = g == 1.0
+    assert far.sum() > 0.5 * far.size
+    np.testing.assert_array_equal(ramp.z_m[far], hold.z_m[far])
+    # The default D is the RoadParams default.
+    default = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "ramp", 0.1)
+    d5 = road.wheel_inputs(cyc, iso_profile, 0.01, 2.63, "ramp", 0.1,
+                           stop_ramp_distance_m=RoadParams().stop_ramp_distance_m)
+    np.testing.assert_array_equal(default.z_m, d5.z_m)
+
+
+def test_ramp_without_stops_is_hold(iso_profile):
+    cyc = _constant_cycle(10.0, 20.0)
+    hold = road.wheel_inputs(cyc, iso_profile, 0.002, 2.63, "hold")
+    ramp = road.wheel_inputs(cyc, iso_profile, 0.002, 2.63, "ramp")
+    np.testing.assert_array_equal(ramp.z_m, hold.z_m)
+
+
+def _max_step_bound(profile: road.RoadProfile, w: road.WheelInputs, d_ramp: float) -> float:
+    # (max|dz/dx| + max|z|/D)·v_max·dt: the profile's own slope (piecewise linear, wrap segment
+    # included) plus the ramp's.
+    slope = max(np.max(np.abs(np.diff(np.append(z, z[0])))) for z in (profile.left_m,
+                                                                        profile.right_m))
+    slope /= profile.spacing_m
+    z_max = max(np.max(np.abs(profile.left_m)), np.max(np.abs(profile.right_m)))
+    return (slope + z_max / d_ramp) * float(np.max(w.speed_m_per_s)) * w.dt_s
+
+
+def test_ramp_has_no_step_at_stops_on_udds_head():
+    cyc = cycles.load("udds").head(420.0)  # idle start, 3 stops, 4 starts
+    params = RoadParams()
+    profile = road.make_profile_for_cycle(cyc, params, 1, 2.63)
+    d_ramp = params.stop_ramp_distance_m
+    out = {h: road.wheel_inputs(cyc, profile, 0.002, 2.63, h, 0.1, d_ramp)
+           for h in ("zero", "hold", "ramp")}
+    bound = _max_step_bound(profile, out["ramp"], d_ramp)
+    stopped = out["ramp"].speed_m_per_s < 0.1
+    change = np.diff(stopped.astype(int))
+    assert np.sum(change == 1) == 3 and np.sum(change == -1) == 4
+    steps = {h: np.max(np.abs(np.diff(w.z_m, axis=0)), axis=0) for h, w in out.items()}
+    assert np.all(steps["ramp"] <= bound * (1 + 1e-12))
+    # The paper's zeroing steps by the local elevation: on this road (seed 1) 1.2–2.8 × the
+    # bound, on every wheel.
+    assert np.all(steps["zero"] > bound) and np.max(steps["zero"]) > 2.0 * bound
+    np.testing.assert_array_equal(out["ramp"].z_m[stopped], 0.0)
+    g = road.stop_ramp_envelope(out["ramp"].distance_m, stopped, d_ramp)
+    far = g == 1.0
+    np.testing.assert_array_equal(out["ramp"].z_m[far], out["hold"].z_m[far])
+    np.testing.assert_array_equal(out["zero"].z_m[~stopped], out["hold"].z_m[~stopped])
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
         ({"dt_s": 0.0}, "dt_s"),
         ({"dt_s": 100.0}, "longer than the cycle"),
         ({"wheelbase_m": -1.0}, "wheelbase_m"),
-        ({"stop_handling": "smooth"}, "stop_handling='smooth'.*zero, hold"),
+        ({"stop_handling": "smooth"}, "stop_handling='smooth'.*zero, hold, ramp"),
         ({"stop_speed_threshold_m_per_s": -0.1}, "stop_speed_threshold_m_per_s"),
+        ({"stop_handling": "ramp", "stop_ramp_distance_m": 0.0}, r"stop_ramp_distance_m=0.0"),
+        ({"stop_ramp_distance_m": math.nan}, r"stop_ramp_distance_m=nan must be a finite"),
     ],
 )
 def test_wheel_inputs_argument_errors(iso_profile, kwargs, match):

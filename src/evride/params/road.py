@@ -9,7 +9,7 @@ from ._checks import check_choice, check_nonnegative, check_positive, check_rang
 
 ISO_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 PSD_LEVELS = ("lower", "geomean", "upper")
-STOP_HANDLING = ("zero", "hold")
+STOP_HANDLING = ("zero", "hold", "ramp")
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,11 @@ class RoadParams:
         ISO 8608 class A–H (default A).
     psd_level : str
         Which Gd(n0) of the class: ``"geomean"`` (default), ``"lower"`` or ``"upper"`` limit.
+    gd_n0_m3 : float
+        Gd(n0) in m³ at n0 = 0.1 cycles/m, finite and >= 0. 0 (default) means "the class
+        value": Gd(n0) comes from ``iso_class`` and ``psd_level``. A value > 0 overrides both,
+        so that roughness can be set continuously (e.g. by a calibration) rather than in
+        factor-4 class steps. Read the value in use from :attr:`effective_gd_n0_m3`.
     waviness : float
         w of Gd(n) = Gd(n0)(n/n0)^−w (ISO 8608: 2).
     n_min_cycles_per_m, n_max_cycles_per_m : float
@@ -31,9 +36,16 @@ class RoadParams:
     profile_csv : str
         Path of a measured profile (distance, left, right in m); empty = generate ISO 8608.
     stop_handling : str
-        ``"zero"`` (paper: inputs 0 while v < threshold) or ``"hold"`` (elevation kept).
+        ``"zero"`` (paper: inputs 0 while v < threshold), ``"hold"`` (elevation kept) or
+        ``"ramp"`` (inputs 0 while stopped, faded out before and back in after each stop over
+        ``stop_ramp_distance_m`` of travel, so there is no step; see
+        :func:`evride.road.stop_ramp_envelope`).
     stop_speed_threshold_m_per_s : float
         Speed below which the vehicle counts as stopped (paper: 0.1 m/s).
+    stop_ramp_distance_m : float
+        Travel over which ``"ramp"`` fades the road input from full to 0 before a stop and
+        from 0 back to full after it, m (> 0; default 5 m). Unused by ``"zero"`` and
+        ``"hold"``.
     """
 
     iso_class: str = "A"
@@ -45,6 +57,9 @@ class RoadParams:
     profile_csv: str = ""
     stop_handling: str = "zero"
     stop_speed_threshold_m_per_s: float = 0.1
+    stop_ramp_distance_m: float = 5.0
+    # New fields go last so that positional construction keeps its meaning.
+    gd_n0_m3: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "iso_class", str(self.iso_class).upper())
@@ -53,7 +68,8 @@ class RoadParams:
         check_choice(self, "stop_handling", STOP_HANDLING)
         check_range(self, "waviness", 0.5, 4.0)
         check_positive(self, "n_min_cycles_per_m", "n_max_cycles_per_m", "spacing_m")
-        check_nonnegative(self, "stop_speed_threshold_m_per_s")
+        check_nonnegative(self, "stop_speed_threshold_m_per_s", "gd_n0_m3")
+        check_positive(self, "stop_ramp_distance_m")
         if self.n_min_cycles_per_m >= self.n_max_cycles_per_m:
             raise ParameterError(
                 f"RoadParams.n_min_cycles_per_m={self.n_min_cycles_per_m} must be below "
@@ -64,3 +80,23 @@ class RoadParams:
                 f"RoadParams.spacing_m={self.spacing_m} m is too coarse for n_max_cycles_per_m="
                 f"{self.n_max_cycles_per_m}; must be <= {0.5 / self.n_max_cycles_per_m} m"
             )
+
+    @property
+    def effective_gd_n0_m3(self) -> float:
+        """Gd(n0) in use, m³: ``gd_n0_m3`` if > 0, else the ISO 8608 class value.
+
+        Every consumer of the road roughness (profile generation, the profile variance) reads
+        it here, so that an override cannot reach one of them and miss another.
+
+        Raises
+        ------
+        ParameterError
+            ``gd_n0_m3`` is 0 and ``psd_level`` is a limit the class does not have (class A
+            has no lower, class H no upper limit).
+        """
+        if self.gd_n0_m3 > 0.0:
+            return float(self.gd_n0_m3)
+        # Imported here: evride.road imports this module, and the class table lives there.
+        from ..road import gd_n0_m3
+
+        return gd_n0_m3(self.iso_class, self.psd_level)
