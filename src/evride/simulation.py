@@ -10,9 +10,11 @@
     res.save("run.parquet")      # + run_energy.parquet
 
 The chain is the optimiser's (DESIGN §1): the suspension closed loop at the simulation step,
-its mean actuator electric power per 1 s cycle interval added to the traction power, the RINT
-battery and the capacity fade. A single run also records time series: the ride signals
-decimated to ``params.simulation.output_dt_s``, and the energy signals per cycle interval (1 Hz).
+then its mean actuator electric power per 1 s cycle interval, the traction power, the RINT
+battery and the capacity fade through :func:`evride.coupling.couple`, the one battery path of
+every command. The controller comes from :func:`evride.control.make`. A single run also records
+time series: the ride signals decimated to ``params.simulation.output_dt_s``, and the energy
+signals per cycle interval (1 Hz).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from .control.base import FUZZY, ControllerBatch
+from .control.factory import canonical_name, make
 from .cycles import DriveCycle
 from .errors import ParameterError
 from .params import Parameters
@@ -211,8 +214,8 @@ class Simulation:
         Drive cycle.
     controller : str or ControllerBatch
         ``"fuzzy"`` (default; with ``genes``), another name known to
-        :func:`evride.suspension.controller_from_name` (``"passive"``, ``"skyhook"``, ...), or a
-        ready :class:`~evride.control.ControllerBatch` of one controller.
+        :func:`evride.control.make` (``"passive"``, ``"skyhook"``, ...), or a ready
+        :class:`~evride.control.ControllerBatch` of one controller.
     genes : array_like, shape (15,), optional
         Fuzzy genes; default the non-optimised membership functions of ``params.control``.
     seed : int
@@ -234,9 +237,12 @@ class Simulation:
             raise ParameterError(f"Simulation: cycle must be a DriveCycle, got {type(cycle)}")
         if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
             raise ParameterError(f"Simulation: seed={seed!r} must be an integer >= 0")
-        is_fuzzy = (isinstance(controller, str) and controller.strip().lower() == "fuzzy") or (
-            isinstance(controller, ControllerBatch) and controller.kind == FUZZY)
-        if genes is not None and not (isinstance(controller, str) and is_fuzzy):
+        if isinstance(controller, str):
+            controller = canonical_name(controller)  # an unknown name fails here, not in run()
+        elif not isinstance(controller, ControllerBatch):
+            raise ParameterError(f"Simulation: controller must be a name or a ControllerBatch, "
+                                 f"got {type(controller).__name__}")
+        if genes is not None and not (isinstance(controller, str) and controller == "fuzzy"):
             raise ParameterError(f"Simulation: genes are only used with controller='fuzzy', "
                                  f"not {controller!r}")
         if isinstance(controller, ControllerBatch) and controller.size != 1:
@@ -251,41 +257,39 @@ class Simulation:
         self.seed = int(seed)
         self.profile = profile
         self.actuators_powered = bool(actuators_powered)
+        self._setup: Any = None
 
     def controller_batch(self) -> ControllerBatch:
-        """The controller as a batch of one."""
+        """The controller as a batch of one (:func:`evride.control.make`)."""
         if isinstance(self.controller, ControllerBatch):
             return self.controller
-        name = str(self.controller).strip().lower()
-        if name == "fuzzy":
-            from .control.fuzzy import default_genes, fuzzy_batch
+        return make(self.controller, self.params, genes=self.genes)
 
-            g = default_genes(self.params.control) if self.genes is None else self.genes
-            return fuzzy_batch(np.atleast_2d(g), self.params.control)
-        from .suspension import controller_from_name
+    def ride_setup(self) -> Any:
+        """The :class:`~evride.suspension.RideSetup` of the run (cycle, road, plant; built once)."""
+        if self._setup is None:
+            from .suspension import prepare_ride
 
-        return controller_from_name(name, self.params, size=1)
+            self._setup = prepare_ride(self.cycle, self.params, seed=self.seed,
+                                       profile=self.profile)
+        return self._setup
 
     def run(self) -> Result:
         """Simulate; returns a :class:`Result` with ride and energy series and metrics."""
-        from .optimize.evaluator import coupled_battery, ride_metrics_dict
+        from .coupling import candidate_metrics, couple
         from .powertrain import traction_power
-        from .suspension import prepare_ride, run_ride_single
+        from .suspension import run_ride_single
 
         batch = self.controller_batch()
-        setup = prepare_ride(self.cycle, self.params, seed=self.seed, profile=self.profile)
-        series = run_ride_single(setup, batch, output_dt_s=self.params.simulation.output_dt_s)
+        series = run_ride_single(self.ride_setup(), batch,
+                                 output_dt_s=self.params.simulation.output_dt_s)
         ride_m = series.metrics
         act = np.atleast_2d(np.asarray(_get(ride_m, "actuator_electric_power_interval_W"),
                                        dtype=float))
         traction = traction_power(self.cycle, self.params)
-        drive, energy_m = coupled_battery(traction, act if self.actuators_powered else None,
-                                          self.params, self.cycle)
-        metrics: dict[str, Any] = {}
-        for k, v in {**energy_m, **ride_metrics_dict(ride_m)}.items():
-            x = np.atleast_1d(v)[0].item()
-            metrics[k] = bool(x) if k == "diverged" else float(x)
-        metrics.setdefault("diverged", False)
+        drive, coupled = couple(traction, act if self.actuators_powered else None,
+                                self.params, self.cycle, ride=ride_m)
+        metrics: dict[str, Any] = candidate_metrics(coupled, 0)
 
         edf = drive.to_dataframe(0)
         energy = {c: edf[c].to_numpy() for c in edf.columns}

@@ -63,9 +63,10 @@ Batching
 Simulated points that share the cycle, seed and every parameter except
 ``control.skyhook_damping_Ns_per_m`` share one :class:`~evride.optimize.StudyEvaluator` (one
 road and plant preparation) and are evaluated with one batched kernel call per controller kind:
-all skyhook gains at once, the passive car once, the non-optimised fuzzy controller once
-(together with the objective's reference). On a Dask cluster each such group is one task; in
-optimize mode each point is one task running its GA on one worker.
+all skyhook gains at once, the passive car once, the non-optimised fuzzy controller once (it is
+also the objective's reference). Every run reaches the battery through
+:func:`evride.coupling.couple` (inside the evaluator). On a Dask cluster each such group is one
+task; in optimize mode each point is one task running its GA on one worker.
 """
 
 from __future__ import annotations
@@ -553,15 +554,6 @@ def _make_groups(spec: SweepSpec, pending: Iterable[SweepPoint]) -> list[_Group]
     return out
 
 
-def _scalar(key: str, value: Any) -> Any:
-    x = np.asarray(value).item()
-    return bool(x) if key == "diverged" else float(x)
-
-
-def _row(metrics: Mapping[str, np.ndarray], i: int) -> dict[str, Any]:
-    return {k: _scalar(k, np.atleast_1d(v)[i]) for k, v in metrics.items()}
-
-
 def _make_evaluator(cycle: DriveCycle, params: Parameters, seed: int) -> Any:
     from .optimize import StudyEvaluator
 
@@ -570,22 +562,14 @@ def _make_evaluator(cycle: DriveCycle, params: Parameters, seed: int) -> Any:
 
 def _simulate_group(group: _Group) -> dict[str, dict[str, Any]]:
     """point_id → metrics of every point of a simulate group."""
-    from .control.base import FUZZY, ControllerBatch
-    from .control.fuzzy import default_fuzzy_batch, fuzzy_batch
+    from .control import ControllerBatch, make
+    from .coupling import candidate_metrics
     from .objective import ObjectiveReference, objective_value
 
     ev = _make_evaluator(group.cycle, group.params, group.seed)
-    control = group.params.control
-    # The objective's reference (as the optimiser forms it: the non-optimised genes) and the
-    # non-optimised controller as Simulation runs it (breakpoints as given) in one fuzzy batch.
-    ref_b = fuzzy_batch(np.atleast_2d(ev.default_genes()), control)
-    nonop_b = default_fuzzy_batch(control)
-    both = ControllerBatch(kind=FUZZY, skyhook_damping_Ns_per_m=np.zeros(2),
-                           surfaces=np.concatenate([ref_b.surfaces, nonop_b.surfaces]),
-                           velocity_scale_m_per_s=ref_b.velocity_scale_m_per_s,
-                           acceleration_scale_m_per_s2=ref_b.acceleration_scale_m_per_s2,
-                           max_force_N=ref_b.max_force_N)
-    fz = ev.evaluate(both)
+    # The non-optimised fuzzy controller is also the objective's reference: make("fuzzy") is
+    # the controller of the default genes the optimiser starts from, bit for bit.
+    fz = ev.evaluate(make("fuzzy", group.params))
     try:
         reference = ObjectiveReference.from_metrics(fz, index=0)
     except EvrideError as exc:
@@ -595,7 +579,7 @@ def _simulate_group(group: _Group) -> dict[str, dict[str, Any]]:
     results: dict[str, dict[str, Any]] = {}
 
     def store(pid: str, metrics: Mapping[str, np.ndarray], i: int) -> None:
-        row = _row(metrics, i)
+        row: dict[str, Any] = candidate_metrics(metrics, i)
         if reference is None:
             row["objective"] = math.nan
         else:
@@ -606,8 +590,9 @@ def _simulate_group(group: _Group) -> dict[str, dict[str, Any]]:
 
     kinds = {c for _, c, _ in group.points}
     if "passive" in kinds:
-        passive = ev.evaluate(ControllerBatch.passive(1))
+        passive = ev.evaluate(make("passive", group.params))
     if "skyhook" in kinds:
+        # the group's points differ only in the gain: one batch of all the gains swept
         gains = sorted({c for _, k, c in group.points if k == "skyhook"})
         sky = ev.evaluate(ControllerBatch.skyhook(np.asarray(gains, dtype=float)))
     for pid, kind, c in group.points:
@@ -616,7 +601,7 @@ def _simulate_group(group: _Group) -> dict[str, dict[str, Any]]:
         elif kind == "skyhook":
             store(pid, sky, gains.index(c))
         else:
-            store(pid, fz, 1)
+            store(pid, fz, 0)
     return results
 
 

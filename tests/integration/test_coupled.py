@@ -63,6 +63,25 @@ def test_actuator_energy_appears_in_the_battery_exactly(params, cycle, powered) 
     assert off.metrics["q_loss_pct"] == drive["q_loss_pct"]
 
 
+def test_one_path_to_the_battery(params, cycle, powered) -> None:  # type: ignore[no-untyped-def]
+    """Simulation, StudyEvaluator and simulate_drive share evride.coupling.couple: the coupled
+    metrics of a candidate are simulate_drive with its actuator power as the extra load, bit
+    for bit."""
+    act = powered.energy["actuator_electric_power_W"]
+    drive = simulate_drive(cycle, params, extra_power_W=act).metrics
+    for key, val in drive.items():
+        assert powered.metrics[key] == float(val), key
+    ev = StudyEvaluator(cycle, params, seed=3)
+    batch = ev.evaluate_genes(default_genes(params.control)[None])
+    for key, val in drive.items():
+        assert float(batch[key][0]) == float(val), key
+    # every ride key of the suspension layer reaches the coupled metrics of both paths
+    from evride.suspension import METRIC_KEYS as RIDE_KEYS
+
+    for key in (*RIDE_KEYS, "divergence_time_s"):
+        assert key in powered.metrics and key in batch, key
+
+
 def test_batched_metrics_equal_single_runs(params, cycle, genes) -> None:  # type: ignore[no-untyped-def]
     ev = StudyEvaluator(cycle, params, seed=3)
     batch = ev.evaluate_genes(genes)

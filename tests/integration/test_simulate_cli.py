@@ -17,10 +17,24 @@ def test_json_metrics(capsys: pytest.CaptureFixture[str]) -> None:
                "--road-class", "c", "--seed", "3", "--json"])
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
-    assert tuple(out) == METRIC_KEYS
+    assert tuple(out)[:len(METRIC_KEYS)] == METRIC_KEYS  # the ride keys first, as before
     assert out["diverged"] is False
     assert 0.0 < out["ride_index_m_s2"] < 1.0
     assert out["avg_power_consumed_w"] > 0.0
+    # the run is coupled: the battery keys of the same run follow
+    for key in ("soc_init", "soc_end", "q_loss_pct", "ah_throughput", "net_battery_energy_kwh",
+                "battery_energy_out_kwh", "wh_per_km", "distance_km"):
+        assert isinstance(out[key], float), key
+    assert out["soc_end"] < out["soc_init"] and out["q_loss_pct"] > 0.0
+    assert out["divergence_time_s"] is None  # NaN (did not diverge) is written as null
+    # ... and equal to the API's coupled Simulation
+    from evride import Simulation, cycles, get_parameter_set
+
+    params = get_parameter_set("paper").replace(road={"iso_class": "C"})
+    ref = Simulation(params, cycles.load("nedc").head(60.0), controller="skyhook",
+                     seed=3).run().metrics
+    for key in ("soc_end", "q_loss_pct", "ride_index_m_s2", "net_battery_energy_kwh"):
+        assert out[key] == ref[key], key
 
 
 def test_table_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -30,11 +44,14 @@ def test_table_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert rc == 0
     text = capsys.readouterr().out
     assert "ride index RI" in text and "wrote 2 files" in text
+    assert "SOC end" in text and "Q_loss" in text
     files = sorted(p.name for p in out_dir.iterdir())
     assert files == ["udds[:40s]_fuzzy_ride.csv", "udds[:40s]_fuzzy_summary.json"]
     summary = json.loads((out_dir / files[1]).read_text())
     assert summary["dt_s"] == 0.001 and summary["stop_handling"] == "hold"
     assert summary["parameters"]["simulation"]["dt_s"] == 0.001
+    assert summary["duration_s"] == pytest.approx(40.0)
+    assert 0.0 < summary["metrics"]["soc_end"] < summary["metrics"]["soc_init"]
     with (out_dir / files[0]).open() as fh:
         rows = list(csv.DictReader(fh))
     assert {"time_s", "z_body_m", "travel_FL_m", "speed_m_per_s"} <= set(rows[0])

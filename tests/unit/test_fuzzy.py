@@ -250,9 +250,21 @@ def test_fuzzy_batch_and_default_batch():
     default = fuzzy.default_fuzzy_batch(control)
     assert default.size == 1
     assert np.allclose(default.genes, fuzzy.default_genes(), atol=1e-12)
-    assert np.array_equal(default.surfaces[0], fuzzy.FuzzyController(control=control).tables())
-    assert np.array_equal(fuzzy.default_fuzzy_batch(ControlParams()).surfaces,
-                          fuzzy.control_tables(BP0, 33))  # default m = 33
+    # one non-optimised controller: the GA's reference genes, bit for bit
+    ref = fuzzy.fuzzy_batch(fuzzy.default_genes(control), control)
+    assert np.array_equal(default.surfaces, ref.surfaces)
+    assert np.array_equal(default.genes, ref.genes)
+    # the genes round trip moves the breakpoints by round-off only
+    assert np.allclose(default.surfaces[0], fuzzy.FuzzyController(control=control).tables(),
+                       rtol=0.0, atol=1e-12)
+    assert np.allclose(fuzzy.default_fuzzy_batch(ControlParams()).surfaces,
+                       fuzzy.control_tables(BP0, 33), rtol=0.0, atol=1e-12)  # default m = 33
+    # a partition the genes cannot represent (gap < MIN_GAP) is built from the breakpoints
+    tight = ControlParams(fuzzy_surface_points=17,
+                          fuzzy_mf_input1=(-0.75, -0.5, 0.0, 0.1, 0.75))
+    odd = fuzzy.default_fuzzy_batch(tight)
+    assert odd.genes is None
+    assert np.array_equal(odd.surfaces[0], fuzzy.FuzzyController(control=tight).tables())
     with pytest.raises(ParameterError, match="ControlParams"):
         fuzzy.fuzzy_batch(genes, {"fuzzy_max_force_N": 1.0})
 

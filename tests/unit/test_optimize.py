@@ -265,30 +265,3 @@ def test_progress_is_silent_off_a_terminal_and_reporters_receive_records() -> No
     rec = Recorder()
     optimize_controller(FakeEvaluator(), _params(), seed=1, progress=rec, generations=3)
     assert rec.events == [("start", 3, 0), 1, 2, 3, "close"]
-
-
-def test_coupled_battery_matches_simulate_drive_and_adds_aux_once() -> None:
-    from evride import cycles
-    from evride.optimize import coupled_battery
-    from evride.powertrain import simulate_drive, traction_power
-
-    cyc = cycles.load("nedc").head(200.0)
-    params = Parameters().replace(vehicle={"aux_power_W": 300.0})
-    tr = traction_power(cyc, params)
-    rng = np.random.default_rng(0)
-    act = rng.uniform(-200.0, 400.0, (3, len(cyc) - 1))
-    act[2, 5] = np.nan  # a diverged candidate's power is dropped, not propagated
-    _, m = coupled_battery(tr, act, params, cyc)
-    ref = simulate_drive(cyc, params, extra_power_W=np.where(np.isfinite(act), act, 0.0))
-    for key, val in ref.metrics_arrays().items():
-        np.testing.assert_array_equal(m[key], np.asarray(val, dtype=float), err_msg=key)
-    _, off = coupled_battery(tr, None, params, cyc)
-    plain = simulate_drive(cyc, params).metrics
-    assert off["net_battery_energy_kwh"][0] == plain["net_battery_energy_kwh"]
-    # aux counted once: 300 W over the cycle on top of the aux-free drive
-    no_aux = simulate_drive(cyc, Parameters()).metrics
-    d_kwh = off["battery_energy_out_kwh"][0] - off["battery_energy_in_kwh"][0] \
-        - no_aux["net_battery_energy_kwh"]
-    assert d_kwh == pytest.approx(300.0 * cyc.duration_s / 3.6e6, rel=1e-9)
-    with pytest.raises(ParameterError, match=r"does not match the 200 cycle intervals"):
-        coupled_battery(tr, act[:, :10], params, cyc)

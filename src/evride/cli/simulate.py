@@ -1,4 +1,9 @@
-"""``evride simulate``: one closed-loop ride over a drive cycle (passive, skyhook or fuzzy)."""
+"""``evride simulate``: one closed-loop ride over a drive cycle (passive, skyhook or fuzzy).
+
+The run is the coupled :class:`evride.Simulation`: ride metrics and, through
+:func:`evride.coupling.couple`, the battery and fade of the same run (traction + aux +
+actuator electric power).
+"""
 
 from __future__ import annotations
 
@@ -33,6 +38,10 @@ _ROWS: tuple[tuple[str, str], ...] = (
     ("airborne_fraction", "time with a wheel airborne (fraction)"),
     ("tyre_load_rms_N", "dynamic tyre load RMS (N)"),
     ("diverged", "diverged"),
+    ("net_battery_energy_kwh", "net battery energy, incl. actuators (kWh)"),
+    ("soc_end", "SOC end"),
+    ("ah_throughput", "Ah throughput (Ah)"),
+    ("q_loss_pct", "Q_loss, this cycle (%)"),
 )
 
 
@@ -70,7 +79,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def run(args: argparse.Namespace) -> int:
     """Run ``evride simulate``."""
-    from ..suspension import controller_from_name, prepare_ride, run_ride_single
+    from ..simulation import Simulation
+    from ..suspension import METRIC_KEYS as RIDE_KEYS
 
     params = params_from_args(args)
     road: dict[str, Any] = {}
@@ -98,14 +108,15 @@ def run(args: argparse.Namespace) -> int:
     cycle = _cycles.load(args.cycle)
     if args.duration is not None:
         cycle = cycle.head(args.duration)
-    controller = controller_from_name(args.controller, params)
-    setup = prepare_ride(cycle, params, seed=args.seed)
-    series = run_ride_single(setup, controller)
-    metrics = series.metrics.as_dict(0)
+    simulation = Simulation(params, cycle, controller=args.controller, seed=args.seed)
+    result = simulation.run()
+    # the ride keys first (in their order, as before the run was coupled), then the battery's
+    metrics = {k: result.metrics[k] for k in RIDE_KEYS if k in result.metrics}
+    metrics.update((k, v) for k, v in result.metrics.items() if k not in metrics)
     summary = {
         "cycle": cycle.name, "controller": args.controller, "seed": args.seed,
         "road_class": params.road.iso_class, "stop_handling": params.road.stop_handling,
-        "dt_s": params.simulation.dt_s, "duration_s": setup.duration_s,
+        "dt_s": params.simulation.dt_s, "duration_s": simulation.ride_setup().duration_s,
         "metrics": _json_ready(metrics),
     }
 
@@ -113,8 +124,8 @@ def run(args: argparse.Namespace) -> int:
         from ..io import atomic_write_json, staged_dir
 
         with staged_dir(args.out) as stage:
-            series.to_dataframe().to_csv(stage / f"{cycle.name}_{args.controller}_ride.csv",
-                                         index=False)
+            result.to_dataframe("ride").to_csv(
+                stage / f"{cycle.name}_{args.controller}_ride.csv", index=False)
             atomic_write_json(stage / f"{cycle.name}_{args.controller}_summary.json",
                               {**summary, "parameters": params.to_dict()})
 

@@ -1,8 +1,12 @@
-"""Suspension controllers: passive, skyhook (paper Eq. 9) and fuzzy (paper §4, Table 4)."""
+"""Suspension controllers: passive, skyhook (paper Eq. 9) and fuzzy (paper §4, Table 4).
+
+:func:`make` builds every controller batch by name (``make("fuzzy", params, genes=g)``).
+"""
 
 from __future__ import annotations
 
 from .base import CONTROLLER_NAMES, FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from .factory import canonical_name, make
 from .fuzzy import (
     GENE_NAMES,
     RULES,
@@ -28,6 +32,7 @@ __all__ = [
     "SKYHOOK",
     "ControllerBatch",
     "FuzzyController",
+    "canonical_name",
     "control_surfaces",
     "decode_genes",
     "default_fuzzy_batch",
@@ -36,6 +41,7 @@ __all__ = [
     "fuzzy_batch",
     "gene_bounds",
     "loop_gain",
+    "make",
     "mamdani",
     "surface_lookup",
 ]

@@ -917,15 +917,19 @@ def fuzzy_batch(genes: np.ndarray, control: ControlParams) -> ControllerBatch:
 def default_fuzzy_batch(control: ControlParams) -> ControllerBatch:
     """The non-optimised fuzzy controller (``control.fuzzy_mf_*``) as a batch of 1.
 
-    ``genes`` holds the encoding of the breakpoints when the partition is representable by
-    the genes, else None.
+    It is ``fuzzy_batch(default_genes(control), control)``: the very controller the GA starts
+    from and whose metrics are the objective's reference, bit for bit. (Decoding the encoded
+    breakpoints moves them by round-off, ~1e-16, so building the tables from the breakpoints
+    directly would give a second, slightly different "non-optimised" controller.) Only a
+    partition the genes cannot represent (a gap below :data:`MIN_GAP`) is built from the
+    breakpoints as given, with ``genes`` None.
     """
-    bp = default_breakpoints(control)[None]
+    _check_control(control)
     try:
-        genes = encode_breakpoints(bp)
+        genes = default_genes(control)
     except ParameterError:
-        genes = None
-    return _batch(bp, control, genes)
+        return _batch(default_breakpoints(control)[None], control, None)
+    return fuzzy_batch(genes, control)
 
 
 class FuzzyController:

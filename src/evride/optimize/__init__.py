@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 from .checkpoint import CHECKPOINT_NAME, Checkpoint
-from .evaluator import METRIC_KEYS, GeneEvaluator, StudyEvaluator, coupled_battery
+from .evaluator import METRIC_KEYS, GeneEvaluator, StudyEvaluator
 from .executors import Executor, InProcessExecutor, concat_metrics
 from .problem import ControllerTuningProblem
 from .progress import GenerationRecord, NullProgress, ProgressReporter, RichProgress
@@ -34,6 +34,5 @@ __all__ = [
     "RichProgress",
     "StudyEvaluator",
     "concat_metrics",
-    "coupled_battery",
     "optimize_controller",
 ]

@@ -3,47 +3,27 @@
 :class:`StudyEvaluator` prepares, once, everything that does not depend on the controller
 (traction power of the cycle, road wheel inputs and discretised plant in the
 :class:`~evride.suspension.RideSetup`) and then evaluates a whole population per call: one
-batched suspension kernel call, then one batched battery run with the actuators' electric
-power added to the traction power, then capacity fade.
+batched suspension kernel call, then the battery and its fade through
+:func:`evride.coupling.couple` (the chain every command shares) with the actuators' electric
+power added to the traction power.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from ..control.base import ControllerBatch
+from ..coupling import METRIC_KEYS
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 
-__all__ = [
-    "METRIC_KEYS",
-    "GeneEvaluator",
-    "StudyEvaluator",
-    "coupled_battery",
-    "ride_metrics_dict",
-]
-
-#: DESIGN §6 metric keys produced by every evaluation (``objective`` is added by the optimiser).
-METRIC_KEYS = (
-    "distance_km", "duration_s", "max_speed_kmh",
-    "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
-    "soc_init", "soc_end", "ah_throughput", "q_loss_pct",
-    "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm",
-    "avg_power_consumed_w", "avg_power_regenerated_w",
-)
-
-#: RideMetrics fields copied into the metric dict besides the DESIGN §6 ones (if present).
-_EXTRA_RIDE_KEYS = (
-    "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",
-    "actuator_energy_mech_J", "actuator_energy_electric_J", "airborne_fraction",
-    "tyre_load_rms_N", "diverged", "divergence_time_s",
-)
+# METRIC_KEYS (the DESIGN §6 keys) lives in evride.coupling; re-exported for the optimiser.
+__all__ = ["METRIC_KEYS", "GeneEvaluator", "StudyEvaluator"]
 
 
 @runtime_checkable
@@ -71,83 +51,6 @@ class GeneEvaluator(Protocol):
     def default_genes(self) -> np.ndarray: ...
 
     def fingerprint(self) -> str: ...
-
-
-def ride_metrics_dict(ride: Any) -> dict[str, np.ndarray]:
-    """The ride part of the metric dict from a ``RideMetrics`` (arrays (P,)).
-
-    Parameters
-    ----------
-    ride : RideMetrics or mapping
-        Output of :func:`evride.suspension.run_ride_batch` (or the metrics of a single run).
-    """
-    get = ride.get if isinstance(ride, Mapping) else (lambda k, d=None: getattr(ride, k, d))
-    out: dict[str, np.ndarray] = {}
-    for key in ("ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm",
-                "avg_power_consumed_w", "avg_power_regenerated_w", *_EXTRA_RIDE_KEYS):
-        val = get(key, None)
-        if val is None:
-            continue
-        arr = np.atleast_1d(np.asarray(val))
-        out[key] = arr.astype(bool) if key == "diverged" else arr.astype(float)
-    return out
-
-
-def coupled_battery(traction: Any, actuator_power_W: np.ndarray | None, params: Parameters,
-                    cycle: DriveCycle) -> tuple[Any, dict[str, np.ndarray]]:
-    """Battery and fade of P candidates: P_batt = P_traction + P_aux + P_actuator,electric.
-
-    Parameters
-    ----------
-    traction : TractionTrace
-        :func:`~evride.powertrain.traction_power` of the cycle, shared by all candidates.
-    actuator_power_W : numpy.ndarray, shape (P, N−1), or None
-        Mean actuator electric power per cycle interval (W, + drawn). None = actuators
-        electrically off (one candidate: the battery sees traction and aux only).
-    params : Parameters
-        Battery, aging and ``vehicle.aux_power_W``.
-    cycle : DriveCycle
-        The cycle (for distance-based metrics).
-
-    Returns
-    -------
-    drive : DriveResult
-        Battery trace (P, ...) and fade, as :func:`~evride.powertrain.simulate_drive` returns.
-    metrics : dict of str to numpy.ndarray (P,)
-        ``DriveResult.metrics_arrays()``: the DESIGN §6 energy keys (``soc_init``, ``soc_end``,
-        ``ah_throughput``, ``q_loss_pct``, ``battery_energy_*``, ``net_battery_energy_kwh``,
-        ``wh_per_km``, ``distance_km``, ``duration_s``, ``max_speed_kmh``) and the powertrain
-        extras.
-
-    Notes
-    -----
-    The demand is formed exactly as :func:`~evride.powertrain.simulate_drive` forms it with
-    ``extra_power_W`` (aux added to the traction power once, then the actuator power), so the
-    coupled metrics of one candidate equal ``simulate_drive(cycle, params,
-    extra_power_W=actuator_power)`` bit for bit, and the aux load is never counted twice
-    (:func:`~evride.powertrain.simulate_battery` takes the terminal power as given).
-    """
-    from ..powertrain import DriveResult, capacity_fade, simulate_battery
-
-    demand = np.asarray(traction.power_electric_W, dtype=float) + params.vehicle.aux_power_W
-    if actuator_power_W is None:
-        power = demand[None, :]
-    else:
-        act = np.asarray(actuator_power_W, dtype=float)
-        if act.ndim != 2 or act.shape[1] != demand.shape[0]:
-            raise ParameterError(
-                f"actuator electric power of shape {act.shape} does not match the "
-                f"{demand.shape[0]} cycle intervals; expected (P, {demand.shape[0]})"
-            )
-        # A diverged candidate may report non-finite actuator power; the battery must still run
-        # (its J is replaced by the penalty anyway), so it sees the traction power only.
-        act = np.where(np.isfinite(act), act, 0.0)
-        power = demand[None, :] + act
-    bt = simulate_battery(power, traction.dt_s, params)
-    q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params, c_rate=bt.mean_c_rate))
-    drive = DriveResult(cycle=cycle, params=params, traction=traction, battery=bt, q_loss_pct=q)
-    metrics = {k: np.asarray(v, dtype=float) for k, v in drive.metrics_arrays().items()}
-    return drive, metrics
 
 
 class StudyEvaluator:
@@ -261,7 +164,7 @@ class StudyEvaluator:
         genes : numpy.ndarray, shape (P, 15) or (15,)
             GA genes (:mod:`evride.control.fuzzy`), inside :meth:`gene_bounds`.
         """
-        from ..control.fuzzy import fuzzy_batch
+        from ..control import make
 
         g = np.atleast_2d(np.asarray(genes, dtype=float))
         lo, _ = self.gene_bounds()
@@ -269,22 +172,21 @@ class StudyEvaluator:
             raise ParameterError(f"genes of shape {np.shape(genes)} must be (P, {lo.size})")
         if not np.all(np.isfinite(g)):
             raise ParameterError("genes must be finite")
-        return self.evaluate(fuzzy_batch(g, self.params.control))
+        return self.evaluate(make("fuzzy", self.params, genes=g))
 
     def evaluate(self, batch: ControllerBatch) -> dict[str, np.ndarray]:
         """Metrics of a batch of P controllers (dict of arrays of shape (P,)).
 
-        Returns the DESIGN §6 keys (:data:`METRIC_KEYS`), ``diverged`` and the extra ride keys
-        (weighted RMS components, actuator energies, airborne fraction, tyre load RMS).
+        Returns the DESIGN §6 keys (:data:`METRIC_KEYS`), the powertrain extras, ``diverged``
+        and every other ride key (:func:`evride.coupling.ride_metrics_dict`: weighted RMS
+        components, actuator energies, airborne fraction, tyre load RMS, ...).
         """
+        from ..coupling import couple
         from ..suspension import run_ride_batch
 
         if not isinstance(batch, ControllerBatch):
             raise ParameterError(f"evaluate: expected a ControllerBatch, got {type(batch)}")
         ride = run_ride_batch(self.setup, batch)
         act = np.asarray(ride.actuator_electric_power_interval_W, dtype=float)
-        _, metrics = coupled_battery(self.traction, act, self.params, self.cycle)
-        metrics.update(ride_metrics_dict(ride))
-        if "diverged" not in metrics:
-            metrics["diverged"] = np.zeros(batch.size, dtype=bool)
+        _, metrics = couple(self.traction, act, self.params, self.cycle, ride=ride)
         return metrics

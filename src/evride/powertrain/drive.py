@@ -3,7 +3,8 @@
 :func:`traction_power` is the backward-facing powertrain (Eq. 1 + single reduction + motor
 map) per cycle interval; it is independent of the suspension and computed once per cycle.
 :func:`simulate_drive` adds the auxiliary load (and, for the coupled study, the actuator
-power), runs the RINT pack and evaluates the capacity fade.
+power), runs the RINT pack and evaluates the capacity fade, through
+:func:`evride.coupling.couple` (the one battery-and-fade chain of every command).
 
 Limits are never silently clipped: every interval where the motor torque envelope, the
 battery discharge or charge power, or the motor speed limit acts is recorded in
@@ -19,10 +20,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..cycles import DriveCycle
-from ..errors import ParameterError
 from ..params import Parameters
-from .aging import capacity_fade
-from .battery import BatteryTrace, simulate_battery
+from .battery import BatteryTrace
 from .longitudinal import RoadLoad, road_load, wheel_to_motor
 from .motor import RPM_PER_RAD_S, MotorModel
 
@@ -355,6 +354,10 @@ def simulate_drive(cycle: DriveCycle, params: Parameters, *,
                    extra_power_W: np.ndarray | None = None) -> DriveResult:
     """Drive a cycle: traction power → battery (+ aux, + extra load) → capacity fade.
 
+    The battery and fade are :func:`evride.coupling.couple`, the one chain the coupled study
+    uses too, so ``simulate_drive(cycle, params, extra_power_W=P_act)`` equals the coupled
+    metrics of candidates with actuator electric power ``P_act`` bit for bit.
+
     Parameters
     ----------
     cycle : DriveCycle
@@ -366,10 +369,18 @@ def simulate_drive(cycle: DriveCycle, params: Parameters, *,
     extra_power_W : numpy.ndarray, shape (N−1,) or (P, N−1), optional
         Further electrical load per interval added at the battery terminals (W, + drawn), e.g.
         the active-suspension actuators' mean electrical power per interval for P candidates.
+        Non-finite entries count as 0 (the convention for a diverged candidate's actuator
+        power, :func:`evride.coupling.battery_demand`).
 
     Returns
     -------
     DriveResult
+
+    Raises
+    ------
+    ParameterError
+        ``extra_power_W`` of a shape that does not fit the cycle, or an initial SOC outside
+        the window.
 
     Examples
     --------
@@ -379,16 +390,8 @@ def simulate_drive(cycle: DriveCycle, params: Parameters, *,
     >>> 0.0 < res.metrics["soc_init"] - res.metrics["soc_end"] < 0.2
     True
     """
-    tr = traction_power(cycle, params)
-    demand = tr.power_electric_W + params.vehicle.aux_power_W
-    if extra_power_W is not None:
-        extra = np.asarray(extra_power_W, dtype=float)
-        if extra.ndim not in (1, 2) or extra.shape[-1] != demand.size:
-            raise ParameterError(
-                f"simulate_drive: extra_power_W has shape {extra.shape}; expected "
-                f"({demand.size},) or (P, {demand.size}) for this cycle"
-            )
-        demand = np.atleast_2d(demand[None, :] + extra)
-    bt = simulate_battery(demand, tr.dt_s, params, soc_init=soc_init)
-    q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params, c_rate=bt.mean_c_rate))
-    return DriveResult(cycle=cycle, params=params, traction=tr, battery=bt, q_loss_pct=q)
+    from ..coupling import couple  # coupling imports this module: import at call time
+
+    drive, _ = couple(traction_power(cycle, params), extra_power_W, params, cycle,
+                      soc_init=soc_init)
+    return drive

@@ -19,7 +19,6 @@ shipped to workers once. :func:`run_ride_batch` streams the metrics of P candida
 
 from __future__ import annotations
 
-import difflib
 import math
 import time
 from dataclasses import dataclass, field
@@ -29,7 +28,7 @@ import numba
 import numpy as np
 
 from ..comfort import ride_index, weighting_sos
-from ..control.base import CONTROLLER_NAMES, FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from ..control.base import FUZZY, PASSIVE, SKYHOOK, ControllerBatch
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
@@ -544,7 +543,12 @@ def run_ride_single(setup: RideSetup, batch_of_one: ControllerBatch, *,
 
 
 def controller_from_name(name: str, params: Parameters, size: int = 1) -> ControllerBatch:
-    """A batch of ``size`` identical controllers by name, from ``params.control``.
+    """A batch of ``size`` identical controllers by name: :func:`evride.control.make`.
+
+    .. deprecated::
+        Use ``evride.control.make(name, params, size)``, the one controller factory; this alias
+        is kept for existing scripts and tests and will be removed. (It warns in its docstring
+        only: a runtime DeprecationWarning would fail every test run under ``-W error``.)
 
     Parameters
     ----------
@@ -559,24 +563,9 @@ def controller_from_name(name: str, params: Parameters, size: int = 1) -> Contro
     ParameterError
         Unknown name (with close matches) or bad size.
     """
-    key = str(name).strip().lower()
-    if key not in CONTROLLER_NAMES:
-        close = difflib.get_close_matches(key, CONTROLLER_NAMES, n=2)
-        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
-        raise ParameterError(
-            f"unknown controller {name!r}{hint}; allowed: {', '.join(CONTROLLER_NAMES)}"
-        )
-    if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or size < 1:
-        raise ParameterError(f"size={size!r} must be an integer >= 1")
-    if key == "passive":
-        return ControllerBatch.passive(int(size))
-    if key == "skyhook":
-        return ControllerBatch.skyhook(np.full(int(size),
-                                               params.control.skyhook_damping_Ns_per_m))
-    from ..control.fuzzy import default_fuzzy_batch
+    from ..control.factory import make
 
-    one = default_fuzzy_batch(params.control)
-    return one if size == 1 else one.select(np.zeros(int(size), dtype=np.int64))
+    return make(name, params, size=size)
 
 
 def compile_kernels() -> float:

@@ -1,0 +1,221 @@
+"""The one path from traction power and actuator electric power to the battery and its fade.
+
+Every result that has a battery in it goes through :func:`couple`:
+
+* ``evride drive`` — :func:`evride.powertrain.simulate_drive` (no actuators, or a given extra
+  load);
+* ``evride simulate`` and the study's final runs — :meth:`evride.Simulation.run` (one
+  controller, with time series);
+* the GA, ``evride sweep`` and ``evride reproduce`` —
+  :meth:`evride.optimize.StudyEvaluator.evaluate` (P candidates per call).
+
+So a change to the chain (a new load, a thermal model, another fade law) is made here once and
+reaches every command.
+
+The chain (DESIGN §1), per drive-cycle interval k (1 s for the bundled cycles) and candidate p::
+
+    powertrain.traction_power(cycle) ─► P_traction[k]   DC power at the inverter (+ drawn)
+    suspension kernel ─────────────────► P_act[p, k]     mean actuator electric power (+ drawn)
+
+    P_batt[p, k] = P_traction[k] + P_aux + P_act[p, k]                 battery_demand()
+      ─► powertrain.simulate_battery     RINT pack at the terminal power P_batt (limits flagged)
+                                          → SOC, current, voltage, Ah throughput, energies
+      ─► powertrain.capacity_fade        Q_loss % from Ah throughput, SOC_min, mean C-rate
+      ─► DriveResult.metrics_arrays()    DESIGN §6 energy keys, shape (P,)
+      (+ ride_metrics_dict(ride))        the ride keys of the same candidates, and ``diverged``
+
+The traction power is the same for every candidate (the suspension does not change the
+longitudinal demand); only the actuator term differs. The aux load is added exactly once here
+(:func:`~evride.powertrain.simulate_battery` takes the terminal power as given).
+
+Where a thermal model goes: between the pack and the fade. The pack now runs at the fixed
+``params.battery.temperature_C``, and :func:`~evride.powertrain.capacity_fade` takes that
+temperature by default. A lumped thermal model would take the pack's I²R heat per interval from
+the :class:`~evride.powertrain.BatteryTrace` (and feed the cell temperature back into the
+pack's tables if they should follow it), and pass the cycle's cell temperature to
+``capacity_fade(..., temperature_K=...)``; its metrics join the dict returned by
+:func:`couple`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .cycles import DriveCycle
+from .errors import ParameterError
+from .params import Parameters
+
+if TYPE_CHECKING:  # the powertrain (scipy) is imported when a chain runs, not on import
+    from .powertrain.drive import DriveResult, TractionTrace
+
+__all__ = [
+    "METRIC_KEYS",
+    "RIDE_ONLY_KEYS",
+    "battery_demand",
+    "candidate_metrics",
+    "couple",
+    "ride_metrics_dict",
+]
+
+#: DESIGN §6 metric keys of every coupled evaluation (``objective`` is added by the optimiser);
+#: the full dict has more (powertrain extras, every ride key, ``diverged``).
+METRIC_KEYS = (
+    "distance_km", "duration_s", "max_speed_kmh",
+    "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
+    "soc_init", "soc_end", "ah_throughput", "q_loss_pct",
+    "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm",
+    "avg_power_consumed_w", "avg_power_regenerated_w",
+)
+
+#: RideMetrics fields carried into the metric dict besides
+#: :data:`evride.suspension.METRIC_KEYS` (which are all carried).
+RIDE_ONLY_KEYS = ("divergence_time_s",)
+
+
+def ride_metrics_dict(ride: Any) -> dict[str, np.ndarray]:
+    """The ride part of the metric dict (arrays (P,)).
+
+    The keys are :data:`evride.suspension.METRIC_KEYS` (in that order) plus
+    :data:`RIDE_ONLY_KEYS`, so a metric added to ``RideMetrics`` and ``METRIC_KEYS`` reaches
+    every command without a change here. A key the ride does not have is left out.
+
+    Parameters
+    ----------
+    ride : RideMetrics or mapping
+        Output of :func:`evride.suspension.run_ride_batch` (or the metrics of a single run).
+    """
+    # imported here: `evride drive` couples without ever loading the numba ride kernel
+    from .suspension.ride import METRIC_KEYS as RIDE_KEYS
+
+    get = ride.get if isinstance(ride, Mapping) else (lambda k, d=None: getattr(ride, k, d))
+    out: dict[str, np.ndarray] = {}
+    for key in (*RIDE_KEYS, *RIDE_ONLY_KEYS):
+        val = get(key, None)
+        if val is None:
+            continue
+        arr = np.atleast_1d(np.asarray(val))
+        out[key] = arr.astype(bool) if key == "diverged" else arr.astype(float)
+    return out
+
+
+def battery_demand(traction: TractionTrace, actuator_power_W: np.ndarray | None,
+                   params: Parameters) -> np.ndarray:
+    """Terminal power of the pack per interval: P_traction + P_aux (+ P_actuator), (P, N−1).
+
+    Parameters
+    ----------
+    traction : TractionTrace
+        :func:`~evride.powertrain.traction_power` of the cycle.
+    actuator_power_W : numpy.ndarray, shape (N−1,) or (P, N−1), or None
+        Actuator electric power per cycle interval (W, + drawn), or any further load at the
+        battery terminals. Non-finite entries count as 0: a diverged candidate reports no
+        meaningful power, and its battery run must still finish (its J is the penalty anyway).
+        None = no such load (one candidate).
+
+    Returns
+    -------
+    numpy.ndarray, shape (P, N−1)
+
+    Raises
+    ------
+    ParameterError
+        ``actuator_power_W`` of a shape that does not fit the cycle intervals.
+    """
+    # Aux is added to the traction power first, then the actuator power: this order is the
+    # floating-point sum every caller has always used, so results stay the same bit for bit.
+    demand = np.asarray(traction.power_electric_W, dtype=float) + params.vehicle.aux_power_W
+    if actuator_power_W is None:
+        return demand[None, :]
+    act = np.asarray(actuator_power_W, dtype=float)
+    n = demand.shape[0]
+    if act.ndim not in (1, 2) or act.shape[-1] != n:
+        raise ParameterError(
+            f"actuator electric power (extra_power_W) of shape {act.shape} does not match the "
+            f"{n} cycle intervals; expected ({n},) or (P, {n})"
+        )
+    act = np.where(np.isfinite(act), act, 0.0)
+    return demand[None, :] + np.atleast_2d(act)
+
+
+def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params: Parameters,
+           cycle: DriveCycle, *, soc_init: float | np.ndarray | None = None,
+           ride: Any = None) -> tuple[DriveResult, dict[str, np.ndarray]]:
+    """Battery and fade of P candidates: the chain of this module's docstring.
+
+    Parameters
+    ----------
+    traction : TractionTrace
+        :func:`~evride.powertrain.traction_power` of ``cycle``, shared by all candidates.
+    actuator_power_W : numpy.ndarray, shape (N−1,) or (P, N−1), or None
+        Mean actuator electric power per cycle interval (W, + drawn) of P candidates
+        (:attr:`~evride.suspension.RideMetrics.actuator_electric_power_interval_W`). None =
+        actuators electrically off (one candidate: traction and aux only). See
+        :func:`battery_demand`.
+    params : Parameters
+        Battery, aging and ``vehicle.aux_power_W``.
+    cycle : DriveCycle
+        The cycle (for the distance-based metrics and the result's series).
+    soc_init : float or numpy.ndarray of shape (P,), optional
+        Initial SOC; default ``params.battery.soc_init``.
+    ride : RideMetrics or mapping, optional
+        Ride metrics of the same P candidates; their keys (:func:`ride_metrics_dict`) are
+        added to the metrics, with ``diverged`` False where the ride does not report it.
+
+    Returns
+    -------
+    drive : DriveResult
+        Battery trace (P, ...) and fade.
+    metrics : dict of str to numpy.ndarray (P,)
+        ``drive.metrics_arrays()`` as floats: the DESIGN §6 energy keys (``soc_init``,
+        ``soc_end``, ``ah_throughput``, ``q_loss_pct``, ``battery_energy_*``,
+        ``net_battery_energy_kwh``, ``wh_per_km``, ``distance_km``, ``duration_s``,
+        ``max_speed_kmh``) and the powertrain extras; with ``ride``, the ride keys and
+        ``diverged`` too.
+
+    Raises
+    ------
+    ParameterError
+        Mismatched shapes (actuator power or ride metrics against the cycle or each other), or
+        what :func:`~evride.powertrain.simulate_battery` refuses (SOC outside the window, ...).
+    """
+    from .powertrain.aging import capacity_fade
+    from .powertrain.battery import simulate_battery
+    from .powertrain.drive import DriveResult
+
+    power = battery_demand(traction, actuator_power_W, params)
+    bt = simulate_battery(power, traction.dt_s, params, soc_init=soc_init)
+    q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params, c_rate=bt.mean_c_rate))
+    drive = DriveResult(cycle=cycle, params=params, traction=traction, battery=bt, q_loss_pct=q)
+    metrics = {k: np.asarray(v, dtype=float) for k, v in drive.metrics_arrays().items()}
+    if ride is not None:
+        ride_m = ride_metrics_dict(ride)
+        n = drive.n_candidates
+        for key, val in ride_m.items():
+            if val.shape != (n,):
+                raise ParameterError(
+                    f"ride metric {key!r} has shape {val.shape}; the battery ran {n} "
+                    f"candidate(s), expected ({n},)"
+                )
+        metrics.update(ride_m)
+        metrics.setdefault("diverged", np.zeros(n, dtype=bool))
+    return drive, metrics
+
+
+def candidate_metrics(metrics: Mapping[str, Any], i: int = 0) -> dict[str, float | bool]:
+    """The metrics of candidate ``i`` as plain Python numbers (``diverged`` a bool).
+
+    Parameters
+    ----------
+    metrics : mapping of str to numpy.ndarray (P,)
+        As :func:`couple` returns them.
+    i : int
+        Candidate index.
+    """
+    out: dict[str, float | bool] = {}
+    for key, val in metrics.items():
+        x = np.atleast_1d(np.asarray(val))[i].item()
+        out[key] = bool(x) if key == "diverged" else float(x)
+    return out
