@@ -1,4 +1,4 @@
-"""Figures of the paper's study (Figures 4, 9–15 and the control surfaces).
+"""Figures of the paper's study (Figures 4, 9–15, the control surfaces and the ablation).
 
 One function per figure. Each takes plain data (NumPy arrays, or mappings of column name →
 array such as a :class:`pandas.DataFrame`) and returns a :class:`matplotlib.figure.Figure`;
@@ -31,6 +31,7 @@ __all__ = [
     "MF_LABELS",
     "VARIABLE_LABELS",
     "cycle_label",
+    "plot_ablation",
     "plot_actuator_power",
     "plot_control_surfaces",
     "plot_cycles_road_inputs",
@@ -567,4 +568,63 @@ def plot_control_surfaces(grid: np.ndarray, initial: np.ndarray,
     if cs is not None:
         fig.colorbar(cs, ax=list(axs[0]), shrink=0.85, label="output u")
     fig.suptitle("Fuzzy control surfaces u(d, Dd)")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Ablation (Figure 16)
+# --------------------------------------------------------------------------------------------
+def plot_ablation(stats: Mapping[str, Sequence[Mapping[str, Any]]], *,
+                  ga_seeds: Sequence[int] | None = None) -> Figure:
+    """Figure 16: full-objective optimum vs ride-only optimum, relative change per quantity.
+
+    Parameters
+    ----------
+    stats : mapping of cycle name → sequence of mappings
+        Per cycle, one entry per quantity (top to bottom) with ``label``, ``rel_change_pct``
+        ((mean full − mean ride-only)/|mean ride-only| in %), ``rel_threshold_pct`` (2 × pooled
+        seed SD on the same scale, drawn as the error bar) and ``larger_than_spread``
+        (True/False/None), as :func:`evride.ablation.spread_verdict` gives them.
+    ga_seeds : sequence of int, optional
+        GA seeds of each variant (shown in the title).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        1 × n_cycles axes of horizontal bars; a bar whose error bar does not reach 0 is a
+        difference larger than the GA's seed spread (red), the others are grey.
+    """
+    names = list(stats)
+    n_q = max((len(v) for v in stats.values()), default=1)
+    fig, axs = _new_figure(1, len(names), width_per_col=max(4.8, 7.0 / max(1, len(names))),
+                           height_per_row=1.6 + 0.42 * n_q, squeeze=False)
+    for j, name in enumerate(names):
+        ax = axs[0, j]
+        rows = list(stats[name])
+        y = np.arange(len(rows))[::-1]
+        vals = np.array([float(r.get("rel_change_pct", np.nan)) for r in rows])
+        err = np.array([float(r.get("rel_threshold_pct", np.nan)) for r in rows])
+        verdict = [r.get("larger_than_spread") for r in rows]
+        colors = ["tab:red" if v else ("0.6" if v is False else "0.85") for v in verdict]
+        shown = np.nan_to_num(vals)
+        ax.barh(y, shown, color=colors, height=0.6,
+                xerr=np.where(np.isfinite(err), err, 0.0), capsize=3,
+                error_kw={"elinewidth": 1.0, "ecolor": "k"})
+        for yi, v, e in zip(y, vals, err, strict=True):
+            if np.isfinite(v):
+                txt = f"{v:+.3g} %" + (f" (±{e:.2g})" if np.isfinite(e) else "")
+                ax.annotate(txt, (0.0, yi), xytext=(0, 9), textcoords="offset points",
+                            ha="center", va="bottom", fontsize="xx-small")
+        ax.axvline(0.0, color="k", lw=0.6)
+        ax.set_yticks(y)
+        ax.set_yticklabels([str(r.get("label", r.get("quantity", ""))) for r in rows]
+                           if j == 0 else [], fontsize="small")
+        ax.set_title(cycle_label(name))
+        ax.set_xlabel("full vs ride-only optimum (%)")
+        ax.grid(alpha=0.3, axis="x")
+    seeds = f" (GA seeds {', '.join(str(s) for s in ga_seeds)})" if ga_seeds else ""
+    fig.suptitle(f"Ablation of the degradation terms{seeds}:\noptimum of full J vs of "
+                 "ride-only J (w4 = w5 = 0), (full − ride-only)/ride-only\n"
+                 "error bar: 2 × pooled seed SD; red: larger than the seed spread",
+                 fontsize="small")
     return fig

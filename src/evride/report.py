@@ -8,10 +8,14 @@ A results folder written by :func:`evride.study.run_study` holds::
     <cycle>/traction_power.parquet  required EV (inverter DC) power per cycle interval
     <cycle>/runs/<ctrl>_ride.parquet, <ctrl>_energy.parquet   time series of the final runs
     <cycle>/ga/                     the optimiser's checkpoints and saved result
+    <cycle>/ga/ablation/<variant>_seed<k>/   checkpoints of the ablation's GA runs (if any)
 
 and, written by this module from the files above, ``table5.csv``, ``table5.md`` and
-``figures/*.png``. :func:`run_study <evride.study.run_study>` produces those outputs through
-:func:`write_outputs` too, so ``evride report DIR`` redraws exactly what the study drew
+``figures/*.png`` (with an ablation in ``summary["ablation"]``, also ``ablation.csv``,
+``ablation_runs.csv``, the "Ablation: degradation term" section of ``table5.md`` and
+``figures/fig16_ablation_degradation.png``; see :mod:`evride.ablation`).
+:func:`run_study <evride.study.run_study>` produces those outputs through :func:`write_outputs`
+too, so ``evride report DIR`` redraws exactly what the study drew
 (one code path; the Markdown is byte-identical).
 
 The paper's Table 5 is carried verbatim in :data:`PAPER_TABLE5` as the comparison column only.
@@ -320,6 +324,10 @@ def table5_markdown(summary: Mapping[str, Any]) -> str:
         "parts summed over the four corners.",
         "",
     ]
+    if summary.get("ablation"):
+        from .ablation import ablation_markdown
+
+        lines.append(ablation_markdown(summary))
     return "\n".join(lines)
 
 
@@ -442,7 +450,20 @@ def _figure_builders(results_dir: Path, summary: Mapping[str, Any]
                                            rule_points=default_bp[0])
 
     builders = [fig04, fig09, fig10, fig11, fig12, fig13, fig14, fig15, surfaces]
-    return list(zip(FIGURE_FILES, builders, strict=True))
+    out = list(zip(FIGURE_FILES, builders, strict=True))
+    if summary.get("ablation"):
+        from .ablation import ABLATION_FIGURE, ABLATION_QUANTITIES, ablation_stats
+
+        abl = summary["ablation"]
+        labels = {q.key: q.label for q in ABLATION_QUANTITIES}
+
+        def fig16() -> Any:
+            data = {c: [{**st, "label": labels[st["quantity"]]}
+                        for st in ablation_stats(abl["results"][c])] for c in abl["cycles"]}
+            return plots.plot_ablation(data, ga_seeds=abl.get("ga_seeds"))
+
+        out.append((ABLATION_FIGURE, fig16))
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -480,6 +501,17 @@ def write_outputs(results_dir: str | Path, dest_dir: str | Path | None = None, *
     table5_frame(summary).to_csv(dst / "table5.csv", index=False, float_format="%.10g")
     (dst / "table5.md").write_text(table5_markdown(summary), encoding="utf-8")
     written += [Path("table5.csv"), Path("table5.md")]
+    if summary.get("ablation"):
+        from .ablation import ablation_frame, ablation_runs_frame
+
+        try:
+            ablation_frame(summary).to_csv(dst / "ablation.csv", index=False,
+                                           float_format="%.10g")
+            ablation_runs_frame(summary).to_csv(dst / "ablation_runs.csv", index=False,
+                                                float_format="%.17g")
+        except KeyError as exc:
+            raise DataError(f"summary.json of {str(src)!r}: ablation lacks {exc}") from None
+        written += [Path("ablation.csv"), Path("ablation_runs.csv")]
     if figures:
         from .plots import save_figure
 

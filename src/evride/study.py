@@ -9,6 +9,10 @@ skyhook baselines. Per cycle, on **one** seeded ISO 8608 road shared by every co
 2. four single runs (:class:`evride.simulation.Simulation`, same seed so the same road) give the
    metrics and time series of the passive car, skyhook, non-optimised and optimised fuzzy.
 
+With ``ablation="degradation"`` each cycle also gets the GA runs of the degradation ablation
+(:mod:`evride.ablation`): full and ride-only (w4 = w5 = 0) objective, several GA seeds, same
+road, each checkpointed in ``out_dir/<cycle>/ga/ablation/<variant>_seed<k>/``.
+
 Everything is written into a staging folder and moved into ``out_dir`` only when the whole study
 is done (only the GA checkpoints live in ``out_dir`` during the run, so an interrupted study can
 resume). Table 5 and the figures are drawn from the saved files by
@@ -168,11 +172,127 @@ def _resume_dir(ga_dir: Path) -> Path | None:
     return ga_dir if (ga_dir / CHECKPOINT_NAME).is_file() else None
 
 
+def _optimise(evaluator: Any, params: Parameters, *, ga_seed: int, ga_dir: Path, label: str,
+              population: int, generations: int, progress: Any, executor: Any
+              ) -> tuple[Any, bool]:
+    """One GA run checkpointed in ``ga_dir``, resumed from there when a checkpoint exists.
+
+    Returns the result and whether it was resumed. A checkpoint of other settings (e.g. a
+    ``--quick`` run into the same folder) is a stale cache: the study replaces every output of
+    that folder anyway, so the GA starts afresh (its checkpoint is overwritten after the first
+    generation).
+    """
+    from .optimize import optimize_controller
+
+    resume = _resume_dir(ga_dir)
+    if resume is not None:
+        logger.info("%s: checkpoint found in %s, resuming the GA", label, resume)
+
+    def run(resume_from: Path | None) -> Any:
+        return optimize_controller(evaluator, params, seed=ga_seed, out_dir=ga_dir,
+                                   resume=resume_from, progress=_progress_for(progress, label),
+                                   executor=executor, generations=generations,
+                                   population=population)
+
+    try:
+        return run(resume), resume is not None
+    except ParameterError as exc:
+        if resume is None or not str(exc).startswith("resume:"):
+            raise
+        logger.info("%s: the checkpoint in %s is from other settings; starting anew", label,
+                    ga_dir)
+        return run(None), False
+
+
+def _ablation_run_record(opt: Any, *, variant: str, road_seed: int, resumed: bool,
+                         ga_dir: Path, out: Path, weights: Mapping[str, Any],
+                         shared: bool) -> dict[str, Any]:
+    """One GA run of the ablation as stored in ``summary["ablation"]``.
+
+    Both objectives are evaluated on the optimum's metrics with the run's own reference (the
+    non-optimised controller on the same road, identical for every run of a cycle).
+    """
+    from .objective import objective_terms
+    from .params import ObjectiveParams
+
+    full_w = ObjectiveParams(**dict(weights["full"]))
+    ride_w = ObjectiveParams(**dict(weights["ride_only"]))
+    metrics = _floats({k: v for k, v in opt.best_metrics.items() if k != "objective"})
+    m1 = {k: np.atleast_1d(v) for k, v in metrics.items() if not isinstance(v, list)}
+    j_full = float(objective_terms(m1, opt.reference, full_w)["J"][0])
+    j_ride = float(objective_terms(m1, opt.reference, ride_w)["J"][0])
+    hist = opt.history
+    return {
+        "variant": variant,
+        "ga_seed": int(opt.seed),
+        "road_seed": int(road_seed),
+        "weights": dict(opt.settings["objective"]),
+        "best_J": float(opt.best_J),
+        "objective": {"J_full": j_full, "J_ride_only": j_ride},
+        "metrics": metrics,
+        "genes": np.asarray(opt.best_genes, dtype=float).reshape(-1).tolist(),
+        "reference": opt.reference.to_dict(),
+        "n_generations": len(hist),
+        "n_evals": int(hist["n_evals"].iloc[-1]) if "n_evals" in hist and len(hist) else 0,
+        "stop_reason": str(opt.stop_reason),
+        "resumed": bool(resumed),
+        "shared_with_study": bool(shared),
+        "ga_dir": ga_dir.relative_to(out).as_posix(),
+    }
+
+
+def _run_ablation(name: str, evaluator: Any, params: Parameters, study_opt: Any, *,
+                  road_seed: int, ga_seeds: Sequence[int], population: int, generations: int,
+                  out: Path, progress: Any, executor: Any) -> dict[str, Any]:
+    """The GA runs of the degradation ablation of one cycle (full and ride-only objective).
+
+    Every run uses the study's evaluator, hence its road (``road_seed``); only the GA seed and
+    the weights w4, w5 change. The full-objective run with the study's seed is the study's own
+    GA (same settings, same result), so it is reused instead of repeated. Each other run is
+    checkpointed in ``out/<cycle>/ga/ablation/<variant>_seed<k>/`` and resumes from there.
+    """
+    from .ablation import ablation_stats, variant_params
+
+    variants = variant_params(params)
+    weights = {v: dict(p.objective.__dict__) for v, p in variants.items()}
+    runs: dict[str, list[dict[str, Any]]] = {v: [] for v in variants}
+    n_runs = len(variants) * len(ga_seeds)
+    i = 0
+    for variant, p in variants.items():
+        for ga_seed in ga_seeds:
+            i += 1
+            label = f"{name} {variant.replace('_', '-')} seed {ga_seed}"
+            t0 = time.perf_counter()
+            shared = variant == "full" and ga_seed == road_seed
+            if shared:
+                opt, resumed, ga_dir = study_opt, False, out / name / "ga"
+            else:
+                ga_dir = out / name / "ga" / "ablation" / f"{variant}_seed{ga_seed}"
+                opt, resumed = _optimise(evaluator, p, ga_seed=ga_seed, ga_dir=ga_dir,
+                                         label=label, population=population,
+                                         generations=generations, progress=progress,
+                                         executor=executor)
+            rec = _ablation_run_record(opt, variant=variant, road_seed=road_seed,
+                                       resumed=resumed, ga_dir=ga_dir, out=out,
+                                       weights=weights, shared=shared)
+            runs[variant].append(rec)
+            logger.info("%s: ablation run %d/%d (%s, GA seed %d)%s: J %.6f, %d generations (%s), "
+                        "RI %.6g, Q_loss %.6g %%, %.1f s", name, i, n_runs, variant, ga_seed,
+                        " = the study's GA" if shared else "", rec["best_J"],
+                        rec["n_generations"], rec["stop_reason"],
+                        rec["metrics"]["ride_index_m_s2"], rec["metrics"]["q_loss_pct"],
+                        time.perf_counter() - t0)
+    block: dict[str, Any] = {"runs": runs}
+    block["stats"] = ablation_stats(block)
+    return block
+
+
 def run_study(params: Parameters, *, out_dir: str | Path,
               cycles: Sequence[str] = ("udds", "nedc", "wltc3b"), seed: int = 1,
               quick: bool = False,
               progress: bool | Callable[[str], Any] | None = None,
-              executor: Callable[[Any], Any] | None = None) -> StudyResult:
+              executor: Callable[[Any], Any] | None = None,
+              ablation: str | None = None, ablation_seeds: int = 3) -> StudyResult:
     """Reproduce the paper's Table 5 and figures for the given cycles.
 
     Parameters
@@ -186,17 +306,29 @@ def run_study(params: Parameters, *, out_dir: str | Path,
         Bundled cycle names or aliases (``udds``, ``nedc``, ``wltc3b``/``wltc3``/``wltp``), or
         CSV paths. Each is run on its own road drawn from ``seed``.
     seed : int
-        Seed of the road profiles and of the GA (same seed, same result).
+        Seed of the road profiles and of the GA (same seed, same result). The ablation's GA
+        runs use GA seeds ``seed, seed + 1, ...`` on the road of ``seed``.
     quick : bool
         Shrink the GA to :data:`QUICK_POPULATION` × :data:`QUICK_GENERATIONS` (20–40 s per
         cycle on two cores); the model, cycles and time step are unchanged.
     progress : bool or callable, optional
-        ``True``: a progress bar per cycle on stderr (when it is a terminal); ``False``/None:
-        silent; or a callable ``cycle name -> ProgressReporter``.
+        ``True``: a progress bar per GA run on stderr (when it is a terminal); ``False``/None:
+        silent; or a callable ``label -> ProgressReporter`` (the label is the cycle name for
+        the study's GA, ``"<cycle> <full|ride-only> seed <k>"`` for an ablation run).
     executor : callable, optional
         ``evaluator -> Executor`` (e.g. ``lambda ev: DaskExecutor(ev, n_workers=4)``): who
         evaluates the GA populations of each cycle; the study closes each executor it made.
         Default: in process.
+    ablation : {"degradation"}, optional
+        Also run the degradation ablation (:mod:`evride.ablation`): per cycle, the GA with the
+        full objective and with the ride-only one (w4 = w5 = 0), each with ``ablation_seeds``
+        GA seeds ``seed, seed + 1, ...`` on the study's road and with the study's GA settings;
+        written to ``summary["ablation"]``, ``ablation.csv``, ``ablation_runs.csv``, a section
+        of ``table5.md`` and ``figures/fig16_ablation_degradation.png``. The study's own
+        results are unchanged (its GA is the full-objective run of GA seed ``seed``).
+    ablation_seeds : int
+        Number of GA seeds per objective of the ablation (default 3; at least 2 are needed to
+        estimate the seed spread).
 
     Returns
     -------
@@ -213,9 +345,11 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     -----
     A checkpoint left in ``out_dir/<cycle>/ga/`` by an interrupted (or finished) study with the
     same settings is resumed, and the result is the uninterrupted one; a checkpoint of other
-    settings (another seed, ``quick``, parameters) is replaced by a fresh GA.
+    settings (another seed, ``quick``, parameters) is replaced by a fresh GA. The same holds for
+    each ablation run in ``out_dir/<cycle>/ga/ablation/<variant>_seed<k>/``.
     """
     from . import cycles as _cycles
+    from .ablation import ABLATION_RULE, SPREAD_FACTOR, check_ablation, variant_params
     from .report import SUMMARY_FORMAT, SUMMARY_FORMAT_VERSION, write_outputs
 
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
@@ -224,6 +358,8 @@ def run_study(params: Parameters, *, out_dir: str | Path,
         raise ParameterError(f"params must be a Parameters, got {type(params).__name__}")
     if not cycles:
         raise ParameterError("cycles: give at least one drive cycle")
+    ablation, n_abl = check_ablation(ablation, ablation_seeds)
+    ga_seeds = [int(seed) + k for k in range(n_abl)] if ablation else []
     t_start = time.perf_counter()
     out = Path(out_dir)
     # Load every cycle before any work so that a typo fails in milliseconds, not after a GA.
@@ -255,13 +391,29 @@ def run_study(params: Parameters, *, out_dir: str | Path,
         "wall_time_s": {},
         "results": {},
     }
+    if ablation:
+        summary["ablation"] = {
+            "kind": ablation,
+            "road_seed": int(seed),
+            "ga_seeds": ga_seeds,
+            "weights": {v: dict(p.objective.__dict__)
+                        for v, p in variant_params(params).items()},
+            "rule": ABLATION_RULE,
+            "spread_factor": SPREAD_FACTOR,
+            "cycles": list(loaded),
+            "results": {},
+        }
     optimizations: dict[str, Any] = {}
     with staged_dir(out) as stage:
         for name, cyc in loaded.items():
-            summary["results"][name], optimizations[name], summary["wall_time_s"][name] = \
+            res, optimizations[name], summary["wall_time_s"][name], abl = \
                 _run_cycle(name, cyc, params, ride_params, seed=int(seed),
                            population=population, generations=generations, out=out,
-                           stage=stage, progress=progress, executor=executor)
+                           stage=stage, progress=progress, executor=executor,
+                           ablation_seeds=ga_seeds)
+            summary["results"][name] = res
+            if abl is not None:
+                summary["ablation"]["results"][name] = abl
         summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
         atomic_write_json(stage / "summary.json", summary)
         t_fig = time.perf_counter()
@@ -270,7 +422,7 @@ def run_study(params: Parameters, *, out_dir: str | Path,
         files.append(Path("summary.json"))
         files += sorted(p.relative_to(stage) for p in stage.rglob("*.parquet"))
         files += sorted(p.relative_to(stage) for p in stage.rglob("*.csv")
-                        if p.name != "table5.csv")
+                        if p.relative_to(stage) not in files)
         markdown = (stage / "table5.md").read_text(encoding="utf-8")
         import pandas as pd
 
@@ -282,50 +434,47 @@ def run_study(params: Parameters, *, out_dir: str | Path,
 
 def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameters, *,
                seed: int, population: int, generations: int, out: Path, stage: Path,
-               progress: Any, executor: Callable[[Any], Any] | None
-               ) -> tuple[dict[str, Any], Any, dict[str, float]]:
-    """GA and the four final runs of one cycle; writes its files into ``stage/<name>/``."""
+               progress: Any, executor: Callable[[Any], Any] | None,
+               ablation_seeds: Sequence[int] = ()
+               ) -> tuple[dict[str, Any], Any, dict[str, float], dict[str, Any] | None]:
+    """GA, ablation GAs (if any) and the four final runs of one cycle.
+
+    Writes its files into ``stage/<name>/``; returns the cycle's results, the GA result, the
+    wall times and the ablation block (None without ablation).
+    """
     import pandas as pd
 
     from .control import fuzzy
     from .objective import objective_terms
-    from .optimize import StudyEvaluator, optimize_controller
+    from .optimize import StudyEvaluator
     from .powertrain import traction_power
     from .simulation import Simulation
 
     t0 = time.perf_counter()
     logger.info("%s: GA, population %d x up to %d generations", name, population, generations)
+    # the road seed of the evaluator and the GA seed are the same in the study proper; the
+    # ablation keeps this road and varies the GA seed
     evaluator = StudyEvaluator(cycle, params, seed=seed)
-    ga_dir = out / name / "ga"
-    resume = _resume_dir(ga_dir)
-    if resume is not None:
-        logger.info("%s: checkpoint found in %s, resuming the GA", name, resume)
     ex = executor(evaluator) if executor is not None else None
-
-    def optimise(resume_from: Path | None) -> Any:
-        return optimize_controller(evaluator, params, seed=seed, out_dir=ga_dir,
-                                   resume=resume_from, progress=_progress_for(progress, name),
-                                   executor=ex, generations=generations, population=population)
-
+    ablation_block: dict[str, Any] | None = None
     try:
-        try:
-            opt = optimise(resume)
-        except ParameterError as exc:
-            # A checkpoint of other settings (e.g. a --quick run into the same folder) is a
-            # stale cache: this study replaces every output of that folder anyway, so start
-            # the GA afresh (its checkpoint is overwritten after the first generation).
-            if resume is None or not str(exc).startswith("resume:"):
-                raise
-            logger.info("%s: the checkpoint in %s is from other settings; starting anew",
-                        name, ga_dir)
-            resume = None
-            opt = optimise(None)
+        opt, resumed = _optimise(evaluator, params, ga_seed=seed, ga_dir=out / name / "ga",
+                                 label=name, population=population, generations=generations,
+                                 progress=progress, executor=ex)
+        t_ga = time.perf_counter() - t0
+        logger.info("%s: GA done in %.1f s (%s), best J %.6f", name, t_ga, opt.stop_reason,
+                    opt.best_J)
+        if ablation_seeds:
+            t_abl = time.perf_counter()
+            ablation_block = _run_ablation(name, evaluator, params, opt, road_seed=seed,
+                                           ga_seeds=ablation_seeds, population=population,
+                                           generations=generations, out=out, progress=progress,
+                                           executor=ex)
+            ablation_block["wall_time_s"] = time.perf_counter() - t_abl
     finally:
         if ex is not None:
             ex.close()
-    t_ga = time.perf_counter() - t0
-    logger.info("%s: GA done in %.1f s (%s), best J %.6f; final runs of the 4 controllers",
-                name, t_ga, opt.stop_reason, opt.best_J)
+    logger.info("%s: final runs of the 4 controllers", name)
 
     t1 = time.perf_counter()
     best_genes = np.asarray(opt.best_genes, dtype=float).reshape(-1)
@@ -393,10 +542,13 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
             "n_generations": len(hist),
             "n_evals": int(hist["n_evals"].iloc[-1]) if "n_evals" in hist and len(hist) else 0,
             "stop_reason": str(opt.stop_reason),
-            "resumed": resume is not None,
+            "resumed": resumed,
             "settings": opt.settings,
             "seed": int(opt.seed),
         },
         "files": files,
     }
-    return res, opt, {"ga_s": t_ga, "final_runs_s": t_runs}
+    times = {"ga_s": t_ga, "final_runs_s": t_runs}
+    if ablation_block is not None:
+        times["ablation_s"] = ablation_block.pop("wall_time_s")
+    return res, opt, times, ablation_block

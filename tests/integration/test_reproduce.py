@@ -73,6 +73,9 @@ def test_summary_json(study):
                 "wall_time_s", "results"):
         assert key in s
     assert s["seed"] == 3 and s["quick"] is True and s["cycles"] == list(CYCLES)
+    # no --ablation: no ablation block, files or GA runs
+    assert "ablation" not in s and not (study / "ablation.csv").exists()
+    assert not any((study / c / "ga" / "ablation").exists() for c in CYCLES)
     assert {"evride", "numpy", "numba", "pymoo", "python"} <= set(s["versions"])
     assert set(s["settings"]["params"]) >= {"vehicle", "suspension", "control", "optimizer"}
     for c in CYCLES:

@@ -8,12 +8,14 @@ import sys
 import time
 from pathlib import Path
 
+from ..ablation import ABLATIONS
 from ._common import (
     add_config_option,
     add_dask_options,
     add_seed_option,
     dask_client_from_args,
     params_from_args,
+    positive_int,
 )
 
 
@@ -24,7 +26,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         description="Per drive cycle, on one seeded ISO 8608 road: run the passive car, skyhook, "
         "the non-optimised fuzzy controller and the GA-optimised one; write table5.csv/.md, "
         "summary.json, time series and figures into --out (atomically; GA checkpoints in "
-        "OUT/<cycle>/ga/ let an interrupted run resume).")
+        "OUT/<cycle>/ga/ let an interrupted run resume). --ablation degradation also tunes the "
+        "controller without the battery terms of J and reports whether the optima differ "
+        "by more than the GA's seed-to-seed spread.")
     p.add_argument("--quick", action="store_true",
                    help="small GA (12 x 6) for a fast check; the model is unchanged")
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("results"),
@@ -33,6 +37,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     add_config_option(p)
     p.add_argument("--cycles", nargs="+", metavar="CYCLE", default=["udds", "nedc", "wltc3b"],
                    help="drive cycles (default: udds nedc wltc3b; aliases such as wltc3 work)")
+    p.add_argument("--ablation", choices=ABLATIONS, default=None,
+                   help="also run the ablation: 'degradation' = the GA per cycle with the full "
+                   "objective and without its battery terms (w4 = w5 = 0), each over "
+                   "--ablation-seeds GA seeds on the study's road; writes ablation.csv, "
+                   "ablation_runs.csv, a section of table5.md, summary.json['ablation'] and "
+                   "figures/fig16_ablation_degradation.png")
+    p.add_argument("--ablation-seeds", metavar="N", type=positive_int, default=None,
+                   help="GA seeds per objective of the ablation: --seed, --seed + 1, ... "
+                   "(default 3; the road seed stays --seed)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bars or stage messages on stderr")
     add_dask_options(p)
@@ -41,9 +54,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def run(args: argparse.Namespace) -> int:
     """Run the study and print Table 5 (Markdown) and the wall time."""
+    from ._common import check_out_dir
+    check_out_dir(args.out)  # a bad --out fails before any work
+    from ..errors import ParameterError
     from ..study import run_study
 
     t0 = time.perf_counter()
+    if args.ablation_seeds is not None and args.ablation is None:
+        raise ParameterError("--ablation-seeds needs --ablation degradation")
     params = params_from_args(args)
     handler = None
     if not args.quiet:
@@ -63,7 +81,9 @@ def run(args: argparse.Namespace) -> int:
                     return DaskExecutor(ev, client=client)
 
             result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
-                               quick=args.quick, progress=not args.quiet, executor=executor)
+                               quick=args.quick, progress=not args.quiet, executor=executor,
+                               ablation=args.ablation,
+                               ablation_seeds=args.ablation_seeds or 3)
     finally:
         if handler is not None:
             logging.getLogger("evride.study").removeHandler(handler)
