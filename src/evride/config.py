@@ -45,22 +45,51 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"config path {str(p)!r} is a folder, expected a .toml file") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:  # binary or not UTF-8 (TOML is UTF-8)
+        raise ConfigError(f"config file {str(p)!r} is not UTF-8 text, as TOML must be: "
+                          f"byte {exc.object[exc.start:exc.start + 1]!r} at offset "
+                          f"{exc.start}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {str(p)!r}: "
+                          f"{exc.strerror or exc}") from None
 
 
 _ADAPTERS: dict[Any, pydantic.TypeAdapter[Any]] = {}
+
+
+def _arrays_as_tuples(value: Any) -> Any:
+    if isinstance(value, list):
+        return tuple(_arrays_as_tuples(v) for v in value)
+    if isinstance(value, dict):
+        return {k: _arrays_as_tuples(v) for k, v in value.items()}
+    return value
 
 
 def _coerce(value: Any, annotation: Any, key: str) -> Any:
     adapter = _ADAPTERS.get(annotation)
     if adapter is None:
         adapter = _ADAPTERS[annotation] = pydantic.TypeAdapter(annotation)
-    try:
-        # strict for bool/int/str so that "1" is not silently a number; floats accept ints and
-        # tuples accept TOML arrays (lax mode)
-        return adapter.validate_python(value, strict=annotation in (bool, int, str))
-    except pydantic.ValidationError as exc:
-        msg = exc.errors()[0]["msg"]
-        raise ConfigError(f"{key}: invalid value {value!r} ({msg})") from None
+    # Strict for every type: a TOML boolean is not a number (true is not 1.0), a quoted
+    # "1144" is not a number, a number is not a boolean. Floats still accept integers
+    # (1144 -> 1144.0). Strict tuples want tuples, so a TOML array is tried as a tuple too.
+    tries = [value]
+    as_tuples = _arrays_as_tuples(value)
+    if as_tuples != value or type(as_tuples) is not type(value):
+        tries.append(as_tuples)
+    msg = ""
+    for candidate in tries:
+        try:
+            return adapter.validate_python(candidate, strict=True)
+        except pydantic.ValidationError as exc:
+            msg = exc.errors()[0]["msg"]
+    hint = ""
+    if isinstance(value, bool) and annotation is not bool:
+        hint = "; a TOML boolean (true/false) is not a number"
+    elif isinstance(value, str) and annotation in (int, float):
+        hint = "; write a number without quotes"
+    elif isinstance(value, (int, float)) and annotation is bool:
+        hint = "; write true or false"
+    raise ConfigError(f"{key}: invalid value {value!r} ({msg}{hint})") from None
 
 
 def apply_overrides(params: Parameters, overrides: dict[str, Any], *,

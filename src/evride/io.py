@@ -2,27 +2,116 @@
 
 Results are written to a temporary file in the destination folder and moved into
 place with :func:`os.replace`, so an interrupted run never leaves a half-written file.
+Files get the mode an ordinary ``open()`` would give them (``0o666`` less the umask), not
+the ``0o600`` of :func:`tempfile.mkstemp`.
+
+A run killed hard (SIGKILL, power loss) can leave its hidden staging folder
+``.<name>.evride-stage-<host>-<pid>-<random>`` behind; :func:`remove_stale_stages` (called
+by :func:`staged_dir`) removes those of dead processes on this host.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
+import re
+import secrets
 import shutil
+import socket
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "staged_dir"]
+__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text",
+           "remove_stale_stages", "staged_dir"]
+
+_STAGE_TAG = "evride-stage"
+# mkdtemp appends 8 characters of this alphabet (tempfile._RandomNameSequence)
+_STAGE_RE = re.compile(
+    rf"^\..*\.{_STAGE_TAG}-(?P<host>[0-9a-f]{{8}})-(?P<pid>[0-9]+)-[a-z0-9_]{{8}}$"
+)
+
+
+# "Older than this process": stages last modified before this module was imported (early in
+# a run). The wall clock, as file times use; psutil's start time is derived from the boot
+# time in whole seconds and can lie up to a second early.
+_PROCESS_START = time.time()
+
+
+def _host_tag() -> str:
+    return hashlib.sha1(socket.gethostname().encode("utf-8", "replace")).hexdigest()[:8]
+
+
+def _pid_alive(pid: int) -> bool:
+    if pid <= 0:
+        return True  # never a real owner; keep the folder
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return True  # exists (another user's) or cannot tell: keep
+    return True
+
+
+def remove_stale_stages(out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Remove staging folders left in ``out_dir``'s parent by killed runs; return them.
+
+    Only folders whose name matches the staging pattern exactly, that were made on this
+    host by a process that no longer exists and that are older than the current process
+    are removed. Staging folders of live processes or other hosts are kept.
+    """
+    parent = Path(out_dir).parent
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(parent))
+    except OSError:
+        return removed
+    host = _host_tag()
+    for entry in entries:
+        m = _STAGE_RE.match(entry.name)
+        if m is None or m.group("host") != host:
+            continue
+        try:
+            if not entry.is_dir(follow_symlinks=False):
+                continue
+            if entry.stat(follow_symlinks=False).st_mtime >= _PROCESS_START:
+                continue
+        except OSError:
+            continue
+        pid = int(m.group("pid"))
+        if pid == os.getpid() or _pid_alive(pid):
+            continue
+        shutil.rmtree(entry.path, ignore_errors=True)
+        if not os.path.lexists(entry.path):
+            removed.append(Path(entry.path))
+    return removed
+
+
+def _create_tmp(path: Path) -> tuple[int, Path]:
+    """Open a new hidden temporary file next to ``path``, mode ``0o666`` less the umask."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    flags |= getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
+        try:
+            # the kernel applies the umask (and default ACLs) to 0o666, as open() does;
+            # no need to read the process-wide umask, which os.umask cannot do thread-safely
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary file name next to {path}")
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (temporary file + rename)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = _create_tmp(path)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
@@ -66,11 +155,14 @@ def staged_dir(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
     Files are written into a hidden temporary folder next to ``out_dir``; when the
     ``with`` block ends without an exception each file is moved into ``out_dir`` with
     :func:`os.replace` (atomic per file). On an exception the staging folder is removed
-    and ``out_dir`` is left as it was.
+    and ``out_dir`` is left as it was. Staging folders of killed earlier runs in the same
+    parent are removed first (:func:`remove_stale_stages`).
     """
     out = Path(out_dir)
     out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    remove_stale_stages(out)
+    prefix = f".{out.name}.{_STAGE_TAG}-{_host_tag()}-{os.getpid()}-"
+    stage = Path(tempfile.mkdtemp(prefix=prefix, dir=out.parent))
     try:
         yield stage
         out.mkdir(parents=True, exist_ok=True)

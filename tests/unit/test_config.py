@@ -50,3 +50,51 @@ def test_bad_config_names_the_key_path(tmp_path, text, match):
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         load_config(tmp_path / "missing.toml")
+
+
+# --- strict types (issue 14): no silent bool/str <-> number conversions -----------------
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("[battery]\nsoc_init = true\n", r"battery\.soc_init: invalid value True .*boolean"),
+        ('[vehicle]\nmass_kg = "1144"\n', r"vehicle\.mass_kg: invalid value '1144' .*quotes"),
+        ("[motor]\nregenerative_braking = 1\n", r"motor\.regenerative_braking: .*true or false"),
+        ("[motor]\nregenerative_braking = 1.0\n", r"motor\.regenerative_braking"),
+        ('[motor]\nregenerative_braking = "yes"\n', r"motor\.regenerative_braking"),
+        ("[battery]\nn_series_cells = 114.0\n", r"battery\.n_series_cells: invalid value 114\.0"),
+        ("[battery]\nn_series_cells = false\n", r"battery\.n_series_cells: .*boolean"),
+        ("[vehicle]\nmass_kg = [1144.0]\n", r"vehicle\.mass_kg: invalid value \[1144\.0\]"),
+        ("[control]\nfuzzy_mf_input1 = [true, 0.5]\n", r"control\.fuzzy_mf_input1"),
+        ('[control]\nfuzzy_mf_input1 = ["-1", "0"]\n', r"control\.fuzzy_mf_input1"),
+    ],
+)
+def test_strict_types(tmp_path, text, match):
+    with pytest.raises(ConfigError, match=match):
+        load_config(_write(tmp_path, text))
+
+
+def test_integers_still_accepted_as_floats_and_arrays_as_tuples(tmp_path):
+    ref = get_parameter_set("paper").control.fuzzy_mf_input1
+    arr = ", ".join(repr(float(x)) for x in ref)
+    p = load_config(_write(tmp_path, f"[vehicle]\nmass_kg = 1144\n[control]\n"
+                                     f"fuzzy_mf_input1 = [{arr}]\n"
+                                     "[motor]\nregenerative_braking = false\n"))
+    assert p.vehicle.mass_kg == 1144.0 and isinstance(p.vehicle.mass_kg, float)
+    assert p.control.fuzzy_mf_input1 == tuple(ref)
+    assert p.motor.regenerative_braking is False
+
+
+@pytest.mark.parametrize("data", [b"\x89PNG\r\n\x1a\n\x00\xff\xfe", "# caf\xe9\n".encode("latin-1"),
+                                  b"\xff\xfe[\x00v\x00"])
+def test_binary_or_non_utf8_is_one_line_config_error(tmp_path, data):
+    p = tmp_path / "b.toml"
+    p.write_bytes(data)
+    with pytest.raises(ConfigError, match="is not UTF-8 text") as info:
+        load_config(p)
+    assert "\n" not in str(info.value)
+
+
+def test_folder_is_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="is a folder"):
+        load_config(tmp_path)

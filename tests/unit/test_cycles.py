@@ -74,3 +74,121 @@ def test_malformed_csv(tmp_path, body, match):
 def test_unknown_name_lists_allowed():
     with pytest.raises(DataError, match=r"unknown cycle 'udsd' \(did you mean udds"):
         cycles.load("udsd")
+
+
+# --- time units and plausibility limits (issue 14) -------------------------------------
+
+@pytest.mark.parametrize(("header", "scale"), [
+    ("time", 1.0), ("t", 1.0), ("time_s", 1.0), ("time [s]", 1.0), ("time (s)", 1.0),
+    ("time_sec", 1.0), ("t_s", 1.0), ("TIME_S", 1.0), ("time_ms", 1e-3), ("time [ms]", 1e-3),
+    ("time (ms)", 1e-3), ("time_min", 60.0), ("time [min]", 60.0), ("time_h", 3600.0),
+    ("time [h]", 3600.0), ("time_us", 1e-6),
+])
+def test_csv_time_unit_from_header(tmp_path, header, scale):
+    f = tmp_path / "c.csv"
+    step = 1.0 / scale  # one second in the file's unit
+    f.write_text(f"{header},speed_m/s\n0,0\n{step!r},1\n{2 * step!r},2\n")
+    c = cycles.load(f)
+    assert c.time_s == pytest.approx([0.0, 1.0, 2.0], rel=1e-12)
+    assert c.speed_m_per_s == pytest.approx([0.0, 1.0, 2.0])
+
+
+def test_time_ms_is_no_longer_read_as_seconds(tmp_path):
+    f = tmp_path / "ms.csv"
+    f.write_text("time_ms,speed_kmh\n0,0\n1000,10\n2000,20\n")
+    assert cycles.load(f).duration_s == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("header", ["time_days", "time [fortnight]", "timestamp", "time_of_day",
+                                    "time (s", "t_x"])
+def test_unknown_time_unit_rejected(tmp_path, header):
+    f = tmp_path / "u.csv"
+    f.write_text(f"{header},speed_kmh\n0,0\n1,1\n")
+    with pytest.raises(DataError, match=r"u\.csv:1: unknown time unit in column") as info:
+        cycles.load(f)
+    assert header in str(info.value)
+
+
+def test_limits_are_module_constants():
+    assert cycles.MAX_SPEED_KMH == 400.0
+    assert cycles.MAX_ACCELERATION_M_PER_S2 == 15.0
+    assert cycles.MAX_TIME_GAP_S == 60.0
+    assert cycles.TIME_UNITS["ms"] == 1e-3 and cycles.TIME_UNITS["h"] == 3600.0
+
+
+@pytest.mark.parametrize(("body", "ok"), [
+    ("time_s,speed_kmh\n0,400\n1,400\n", True),
+    ("time_s,speed_kmh\n0,0\n1,0\n5,400.001\n", False),
+    ("time_s,speed_mph\n0,248\n1,248\n", True),       # 399.1 km/h
+    ("time_s,speed_mph\n0,0\n100,0\n101,0\n", False),  # the 100 s gap
+    ("time_s,speed_m/s\n0,0\n1,15\n2,0\n", True),
+    ("time_s,speed_m/s\n0,15.001\n1,0\n", False),
+    ("time_s,speed_m/s\n0,0\n0.1,1.6\n", False),       # 16 m/s^2 over 0.1 s
+    ("time_s,speed_kmh\n0,0\n60,0\n", True),
+    ("time_s,speed_kmh\n0,0\n60.0001,0\n", False),
+    ("time_min,speed_kmh\n0,0\n1,0\n", True),          # 60 s
+    ("time_min,speed_kmh\n0,0\n1.01,0\n", False),
+])
+def test_plausibility_limits_at_the_boundary(tmp_path, body, ok):
+    f = tmp_path / "b.csv"
+    f.write_text(body)
+    if ok:
+        cycles.load(f)
+    else:
+        with pytest.raises(DataError, match=r"b\.csv:\d+: .*(400 km/h|60 s|15 m/s\^2)"):
+            cycles.load(f)
+
+
+def test_limit_errors_name_file_line_value_and_limit(tmp_path):
+    f = tmp_path / "g.csv"
+    f.write_text("time_s,speed_kmh\n0,0\n1,0\n200,0\n")
+    with pytest.raises(DataError, match=r"g\.csv:4: time 200 s is 199 s after the previous "
+                                        r"row; gaps of at most 60 s"):
+        cycles.load(f)
+    f.write_text("time_s,speed_kmh\n0,0\n1,100\n")
+    with pytest.raises(DataError, match=r"g\.csv:3: speed 100 km/h means an acceleration of "
+                                        r"27\.7778 m/s\^2 .* at most 15 m/s\^2"):
+        cycles.load(f)
+    f.write_text("time_s,speed_m/s\n0,0\n1,12\n2,120\n")
+    with pytest.raises(DataError, match=r"g\.csv:4: speed 120 m/s = 432 km/h is above the limit "
+                                        r"of 400 km/h"):
+        cycles.load(f)
+
+
+@pytest.mark.parametrize(("body", "match"), [
+    ("time_s,speed_kmh\n0,0\n1,1,234\n", r":3: expected 2 columns, got 3"),
+    ("time_s,speed_kmh,grade\n0,0,1\n1,1\n", r":3: expected 3 columns, got 2"),
+    ("time_s;speed_kmh\n0;0\n1;1\n", r":1: columns are separated by ';'"),
+    ("time_s\tspeed_kmh\n0\t0\n", r":1: columns are separated by a tab"),
+    ("time_s,speed_kmh\n0,0\n1,1\x00\n", r":3: NUL byte"),
+    ("time_s,speed_kmh\n0,0\n1,1_0\n", r":3: not a number"),
+    ("time_s,speed_kmh\n0,0\n1," + "1" * 200_000 + "\n", r":3: cannot read the row"),
+    ("time_s,speed_kmh\n0,0\n0,1\n", r":3: time 0 s is not after"),
+    ("time_ms,speed_kmh\n0,0\n1000,1\n1000,2\n", r":4: time 1000 ms is not after"),
+])
+def test_malformed_rows(tmp_path, body, match):
+    f = tmp_path / "r.csv"
+    f.write_text(body)
+    with pytest.raises(DataError, match=match):
+        cycles.load(f)
+
+
+def test_trailing_empty_cells_and_header_comma_allowed(tmp_path):
+    f = tmp_path / "t.csv"
+    f.write_text("time_s,speed_kmh,\n0,0,\n1,3.6,\n")
+    assert cycles.load(f).speed_m_per_s == pytest.approx([0.0, 1.0])
+
+
+@pytest.mark.parametrize("name", list(PROVENANCE))
+def test_bundled_cycles_well_inside_the_limits(name):
+    c = cycles.load(name)
+    assert c.speed_kmh.max() < cycles.MAX_SPEED_KMH / 2
+    assert np.abs(np.diff(c.speed_m_per_s) / np.diff(c.time_s)).max() < 2.0
+    assert np.diff(c.time_s).max() == 1.0
+
+
+def test_time_column_with_known_unit_preferred(tmp_path):
+    f = tmp_path / "x.csv"
+    f.write_text("t_amb,timestamp,time [ms],speed_kmh\n20,a,0,0\n20,b,500,1.8\n")
+    c = cycles.load(f)
+    assert c.time_s == pytest.approx([0.0, 0.5])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -46,18 +47,48 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``evride`` console script; returns the exit code."""
+    """Entry point of the ``evride`` console script; returns the exit code.
+
+    Exit codes: 0 success, 2 bad input (one line on stderr), 130 interrupted, and 1 when
+    the reader of stdout went away early (``evride cycles --json | head -c 10``): the
+    output was not all delivered, so the run does not report success, but it prints no
+    traceback (as Python's own advice for SIGPIPE; files written with --out are complete).
+    """
+    try:
+        return _main(argv)
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return 1
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         rc = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not as a warning at interpreter exit
     except EvrideError as exc:
-        print(f"evride {args.command}: error: {exc}", file=sys.stderr)
+        print(f"evride {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"evride {args.command}: interrupted", file=sys.stderr)
         return 130
     return int(rc or 0)
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line (a wrapped library message may hold newlines)."""
+    return " ".join(part.strip() for part in str(exc).splitlines() if part.strip())
+
+
+def _stdout_to_devnull() -> None:
+    """Point stdout at /dev/null so the flush at interpreter exit cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # stdout replaced (tests) or closed
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,13 +5,21 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from ..config import load_config
+from ..errors import ParameterError
 from ..params import Parameters
+
+__all__ = [
+    "add_config_option", "add_dask_options", "add_output_options", "add_seed_option",
+    "check_out_dir", "dask_client_from_args", "nonnegative_int", "params_from_args",
+    "positive_float", "positive_int", "print_json", "print_table", "unit_float",
+]
 
 
 def add_config_option(p: argparse.ArgumentParser) -> None:
@@ -30,9 +38,63 @@ def add_output_options(p: argparse.ArgumentParser, *, json_flag: bool = True) ->
 
 
 def add_seed_option(p: argparse.ArgumentParser, default: int = 1) -> None:
-    """``--seed N``."""
-    p.add_argument("--seed", type=int, default=default, metavar="N",
+    """``--seed N`` (an integer >= 0, as numpy.random.default_rng needs)."""
+    p.add_argument("--seed", type=nonnegative_int, default=default, metavar="N",
                    help=f"random seed of the road profile and the GA (default {default})")
+
+
+def nonnegative_int(text: str) -> int:
+    """argparse type: an integer >= 0 (a random seed)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an integer >= 0")
+    return v
+
+
+def check_out_dir(path: str | os.PathLike[str] | None, *, option: str = "--out",
+                  staged: bool = True) -> Path | None:
+    """Check that ``path`` can become an output folder, before any work is done.
+
+    Call it first thing in a sub-command's ``run()`` (``calibrate`` too); ``None`` (no
+    ``--out``) passes. Accepted: an existing folder, or a new one below a writable folder.
+    With ``staged`` (results staged next to the folder by :func:`evride.io.staged_dir`)
+    the parent of an existing folder must be writable too. Staging folders left next to
+    it by killed earlier runs are removed (:func:`evride.io.remove_stale_stages`).
+
+    Raises
+    ------
+    ParameterError
+        ``path`` is an existing file, lies below a file, or its folder is not writable.
+    """
+    if path is None:
+        return None
+    p = Path(path)
+    try:
+        existing = p if p.exists() else next((a for a in p.parents if a.exists()), Path("."))
+        if existing == p and not p.is_dir():
+            raise ParameterError(f"{option} {str(p)!r} is an existing file; {option} names a "
+                                 "folder (new or existing)")
+        if not existing.is_dir():
+            raise ParameterError(f"{option} {str(p)!r} lies below the file {str(existing)!r}; "
+                                 f"{option} names a folder (new or existing)")
+        need = [existing]
+        if existing == p and staged and p.parent != p:
+            need.append(p.parent)
+        for d in need:
+            if not os.access(d, os.W_OK | os.X_OK):
+                what = "the folder itself" if d == p else f"the folder {str(d)!r}"
+                raise ParameterError(f"{option} {str(p)!r}: {what} is not writable; name a "
+                                     "folder you can write to")
+    except OSError as exc:
+        raise ParameterError(f"{option} {str(p)!r}: {exc.strerror or exc}") from None
+    if p.parent.is_dir():
+        from ..io import remove_stale_stages
+
+        remove_stale_stages(p)
+    return p
 
 
 def positive_float(text: str) -> float:

@@ -46,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="one or more of " + ", ".join(_cycles.builtin_names())
                         + " (aliases allowed), a CSV file, or 'all' (default udds)")
     p.add_argument("--soc0", type=unit_float, default=None, metavar="SOC",
-                   help="initial state of charge in [soc_min, soc_max] (default from the "
+                   help="initial state of charge in (soc_min, soc_max] (default from the "
                         "parameters, 0.9)")
     add_config_option(p)
     add_output_options(p)
@@ -70,13 +70,16 @@ def _cycle_list(names: list[str]) -> list[_cycles.DriveCycle]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``evride drive``."""
+    from ._common import check_out_dir
+    check_out_dir(args.out)  # a bad --out fails before any work
     from ..powertrain import simulate_drive
 
     params = params_from_args(args)
     if args.soc0 is not None:
         bat = params.battery
-        if not bat.soc_min <= args.soc0 <= bat.soc_max:
-            raise ParameterError(f"--soc0 {args.soc0} must be in [soc_min={bat.soc_min}, "
+        # at the floor the pack cannot deliver any energy: every interval would be limited
+        if not bat.soc_min < args.soc0 <= bat.soc_max:
+            raise ParameterError(f"--soc0 {args.soc0} must be in (soc_min={bat.soc_min}, "
                                  f"soc_max={bat.soc_max}]")
         params = dataclasses.replace(params, battery=dataclasses.replace(bat, soc_init=args.soc0))
     # load every cycle before simulating or writing anything: a bad name fails first

@@ -69,6 +69,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def run(args: argparse.Namespace) -> int:
     """Run ``evride optimize``."""
+    from ._common import check_out_dir
+    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
     from ..optimize import StudyEvaluator, optimize_controller
 
     params = params_from_args(args)

@@ -79,6 +79,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
 def run(args: argparse.Namespace) -> int:
     """Run ``evride simulate``."""
+    from ._common import check_out_dir
+    check_out_dir(args.out)  # a bad --out fails before any work
     from ..simulation import Simulation
     from ..suspension import METRIC_KEYS as RIDE_KEYS
 

@@ -60,6 +60,8 @@ def _duration(s: float) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Load the sweep, run the missing points, print a summary."""
+    from ._common import check_out_dir
+    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
     from ..sweep import load_sweep, run_sweep
 
     spec = load_sweep(args.config)

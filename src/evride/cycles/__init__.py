@@ -9,6 +9,16 @@
 from __future__ import annotations
 
 from .cycle import CycleStats, DriveCycle
-from .loader import BUILTIN_CYCLES, builtin_names, load, load_csv
+from .loader import (
+    BUILTIN_CYCLES,
+    MAX_ACCELERATION_M_PER_S2,
+    MAX_SPEED_KMH,
+    MAX_TIME_GAP_S,
+    TIME_UNITS,
+    builtin_names,
+    load,
+    load_csv,
+)
 
-__all__ = ["BUILTIN_CYCLES", "CycleStats", "DriveCycle", "builtin_names", "load", "load_csv"]
+__all__ = ["BUILTIN_CYCLES", "MAX_ACCELERATION_M_PER_S2", "MAX_SPEED_KMH", "MAX_TIME_GAP_S",
+           "TIME_UNITS", "CycleStats", "DriveCycle", "builtin_names", "load", "load_csv"]

@@ -32,6 +32,33 @@ _ALIASES = {
 _UNIT_FACTORS = {"km/h": 1 / 3.6, "kmh": 1 / 3.6, "kph": 1 / 3.6, "m/s": 1.0, "mps": 1.0,
                  "mph": 0.44704}
 
+#: time unit in a CSV header -> seconds per unit ("time" or "t" alone means seconds)
+TIME_UNITS: dict[str, float] = {
+    "s": 1.0, "sec": 1.0, "secs": 1.0, "second": 1.0, "seconds": 1.0,
+    "ms": 1e-3, "msec": 1e-3, "millisecond": 1e-3, "milliseconds": 1e-3,
+    "us": 1e-6, "\u00b5s": 1e-6, "\u03bcs": 1e-6, "microsecond": 1e-6, "microseconds": 1e-6,
+    "min": 60.0, "mins": 60.0, "minute": 60.0, "minutes": 60.0,
+    "h": 3600.0, "hr": 3600.0, "hrs": 3600.0, "hour": 3600.0, "hours": 3600.0,
+}
+
+# Plausibility limits of a user CSV (bundled cycles: <= 131.3 km/h, <= 1.7 m/s^2, 1 s steps).
+# A value beyond them is a unit mix-up or a corrupt row, not a drive cycle, so the file is
+# rejected instead of being simulated silently wrong.
+#: Highest speed (km/h). Above any road-legal production car's top speed; a km/h trace read
+#: as m/s (x3.6) or as mph (x1.6) at motorway speeds lands above it.
+MAX_SPEED_KMH = 400.0
+#: Largest |dv/dt| between two samples (m/s^2), about 1.5 g: more than tyres can transmit on
+#: a road (about 1.0-1.2 g), ten times the standard cycles' peaks. Catches seconds that are
+#: really minutes or milliseconds, and dropped or shifted rows.
+MAX_ACCELERATION_M_PER_S2 = 15.0
+#: Longest time between two samples (s). Linear interpolation over a longer gap invents the
+#: driving in between (stops, accelerations); such a gap is missing data or a wrong time unit.
+MAX_TIME_GAP_S = 60.0
+
+_TIME_HEADER = re.compile(
+    r"^(?:t|time)(?:\s*[_\s]\s*(?P<a>[^\s\[\]()]+)|\s*[\[(]\s*(?P<b>[^\[\]()]*?)\s*[\])])?$"
+)
+
 
 def builtin_names() -> list[str]:
     """Canonical names of the bundled cycles."""
@@ -95,17 +122,52 @@ def _unit_from_header(col: str) -> str | None:
     return None
 
 
-def load_csv(path: str | Path, *, speed_unit: str | None = None) -> DriveCycle:
-    """Read a drive cycle from CSV: a time column (s) and a speed column.
+def _is_time_header(low: str) -> bool:
+    return low.startswith("time") or low == "t" or re.match(r"t\s*[_\s\[(]", low) is not None
 
-    The header must name a time column (``time``, ``time_s``, ``t``) and a speed column
+
+def _known_time_unit(low: str) -> bool:
+    m = _TIME_HEADER.match(low.strip())
+    unit = None if m is None else (m.group("a") or m.group("b"))
+    return m is not None and (not unit or unit in TIME_UNITS)
+
+
+def _time_factor(col: str, p: Path, hline: int) -> tuple[float, str]:
+    """Seconds per unit of the time column ``col`` and the unit's label."""
+    m = _TIME_HEADER.match(col.strip().lower())
+    unit = None if m is None else (m.group("a") or m.group("b"))
+    if m is not None and not unit:
+        return 1.0, "s"  # "time" or "t" without a unit: seconds
+    if unit is not None and unit in TIME_UNITS:
+        return TIME_UNITS[unit], unit
+    raise DataError(
+        f"{p}:{hline}: unknown time unit in column {col!r}; name it like 'time_s', "
+        "'time [ms]', 'time_min' or 'time_h' (allowed units s, ms, us, min, h)"
+    )
+
+
+def _number(cell: str) -> float:
+    if "_" in cell:  # float() reads "1_000" as 1000; a CSV cell like that is not a number
+        raise ValueError(cell)
+    return float(cell)
+
+
+def load_csv(path: str | Path, *, speed_unit: str | None = None) -> DriveCycle:
+    """Read a drive cycle from CSV: a time column and a speed column.
+
+    The header must name a time column (``time``, ``time_s``, ``t``, ``time [ms]``,
+    ``time_min``, ``time_h`` …; without a unit the time is in seconds) and a speed column
     (``speed``, ``speed_kmh``, ``speed [mph]``, ``v_m/s`` …). The speed unit comes from the
     header or from ``speed_unit``. Lines starting with ``#`` are ignored.
+
+    The trace must be plausible: time strictly increasing with no gap over
+    :data:`MAX_TIME_GAP_S`, speed in [0, :data:`MAX_SPEED_KMH`] and
+    |dv/dt| <= :data:`MAX_ACCELERATION_M_PER_S2` between consecutive rows.
 
     Raises
     ------
     DataError
-        With the file, line and offending value.
+        With the file, line and offending value (and the limit it breaks).
     """
     p = Path(path)
     if not p.exists():
@@ -116,14 +178,29 @@ def load_csv(path: str | Path, *, speed_unit: str | None = None) -> DriveCycle:
         text = p.read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         raise DataError(f"cannot read cycle file {str(p)!r}: {exc}") from None
+    if "\x00" in text:  # a text CSV has none; csv would stop with a less clear message
+        lineno = text.count("\n", 0, text.index("\x00")) + 1
+        raise DataError(f"{p}:{lineno}: NUL byte in the file; expected a text CSV")
     rows = [(i + 1, line) for i, line in enumerate(text.splitlines())
             if line.strip() and not line.lstrip().startswith("#")]
     if not rows:
         raise DataError(f"{p}: empty file, expected a header and at least 2 rows")
     hline, header_line = rows[0]
-    header = [h.strip() for h in next(csv.reader([header_line]))]
+    try:
+        header = [h.strip() for h in next(csv.reader([header_line]))]
+    except csv.Error as exc:
+        raise DataError(f"{p}:{hline}: cannot read the header: {exc}") from None
+    while len(header) > 1 and not header[-1]:  # "time_s,speed_kmh," names two columns
+        header.pop()
+    if len(header) == 1 and (";" in header[0] or "\t" in header[0]):
+        sep = "';'" if ";" in header[0] else "a tab"
+        raise DataError(f"{p}:{hline}: columns are separated by {sep}; expected commas, "
+                        "as in 'time_s,speed_kmh'")
     low = [h.lower() for h in header]
-    t_idx = next((i for i, h in enumerate(low) if h in ("t", "time") or h.startswith("time")), None)
+    # the first time column with a known unit ("t_amb,time_s,..." reads time_s); failing
+    # that the first that looks like one, which then fails naming its unknown unit
+    t_cands = [i for i, h in enumerate(low) if _is_time_header(h)]
+    t_idx = next((i for i in t_cands if _known_time_unit(low[i])), t_cands[0] if t_cands else None)
     v_idx = next((i for i, h in enumerate(low) if h.startswith(("speed", "v_", "velocity"))
                   or h in ("v", "speed")), None)
     if t_idx is None or v_idx is None:
@@ -132,6 +209,7 @@ def load_csv(path: str | Path, *, speed_unit: str | None = None) -> DriveCycle:
             f"{p}:{hline}: no {missing} column in header {header!r}; expected columns like "
             "'time_s' and 'speed_kmh' (speed unit km/h, m/s or mph)"
         )
+    t_factor, t_unit = _time_factor(header[t_idx], p, hline)
     unit = _unit_from_header(header[v_idx])
     if speed_unit is not None:
         su = speed_unit.strip().lower()
@@ -147,29 +225,57 @@ def load_csv(path: str | Path, *, speed_unit: str | None = None) -> DriveCycle:
     times: list[float] = []
     speeds: list[float] = []
     for lineno, line in rows[1:]:
-        cells = next(csv.reader([line]))
-        if len(cells) <= max(t_idx, v_idx):
-            raise DataError(f"{p}:{lineno}: expected {len(header)} columns, got {len(cells)}")
         try:
-            t = float(cells[t_idx])
-            v = float(cells[v_idx])
+            cells = next(csv.reader([line]))
+        except csv.Error as exc:
+            raise DataError(f"{p}:{lineno}: cannot read the row: {exc}") from None
+        # as many cells as the header names: a missing cell, an unquoted "1,234" or a
+        # decimal comma shifts the columns; empty trailing cells are tolerated
+        if len(cells) < len(header) or any(c.strip() for c in cells[len(header):]):
+            raise DataError(f"{p}:{lineno}: expected {len(header)} columns, got {len(cells)}")
+        t_cell, v_cell = cells[t_idx].strip(), cells[v_idx].strip()
+        try:
+            t = _number(t_cell) * t_factor
+            v = _number(v_cell)
         except ValueError:
             raise DataError(
                 f"{p}:{lineno}: not a number in {line.strip()!r}"
             ) from None
         if not math.isfinite(t):
-            raise DataError(f"{p}:{lineno}: time {cells[t_idx].strip()!r} is not finite")
+            raise DataError(f"{p}:{lineno}: time {t_cell!r} is not finite")
         if not math.isfinite(v) or v < 0:
             raise DataError(
-                f"{p}:{lineno}: speed {cells[v_idx].strip()!r} must be finite and >= 0"
+                f"{p}:{lineno}: speed {v_cell!r} must be finite and >= 0"
             )
-        if times and t <= times[-1]:
+        v *= factor
+        if v * 3.6 > MAX_SPEED_KMH:
+            kmh = "" if unit in ("km/h", "kmh", "kph") else f" = {v * 3.6:.6g} km/h"
             raise DataError(
-                f"{p}:{lineno}: time {t:g} s is not after the previous {times[-1]:g} s; "
-                "time must be strictly increasing"
+                f"{p}:{lineno}: speed {v_cell} {unit}{kmh} is above the limit of "
+                f"{MAX_SPEED_KMH:g} km/h (wrong speed unit?)"
             )
+        if times:
+            dt = t - times[-1]
+            if not dt > 0:
+                raise DataError(
+                    f"{p}:{lineno}: time {t_cell} {t_unit} is not after the previous row's; "
+                    "time must be strictly increasing"
+                )
+            if dt > MAX_TIME_GAP_S:
+                raise DataError(
+                    f"{p}:{lineno}: time {t_cell} {t_unit} is {dt:.6g} s after the previous "
+                    f"row; gaps of at most {MAX_TIME_GAP_S:g} s are allowed (missing rows or "
+                    "wrong time unit?)"
+                )
+            acc = (v - speeds[-1]) / dt
+            if abs(acc) > MAX_ACCELERATION_M_PER_S2:
+                raise DataError(
+                    f"{p}:{lineno}: speed {v_cell} {unit} means an acceleration of "
+                    f"{acc:.6g} m/s^2 from the previous row; |dv/dt| at most "
+                    f"{MAX_ACCELERATION_M_PER_S2:g} m/s^2 is allowed (wrong time or speed unit?)"
+                )
         times.append(t)
-        speeds.append(v * factor)
+        speeds.append(v)
     if len(times) < 2:
         raise DataError(f"{p}: {len(times)} data row(s), need at least 2")
     t_arr = np.asarray(times) - times[0]
