@@ -26,8 +26,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text",
-           "remove_stale_stages", "staged_dir"]
+__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "dumps_json",
+           "json_safe", "remove_stale_stages", "staged_dir"]
 
 _STAGE_TAG = "evride-stage"
 # mkdtemp appends 8 characters of this alphabet (tempfile._RandomNameSequence)
@@ -131,20 +131,62 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 
 def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as indented JSON to ``path`` atomically."""
-    text = json.dumps(obj, indent=2, sort_keys=False, default=_json_default)
-    return atomic_write_text(path, text + "\n")
+    """Write ``obj`` as indented JSON to ``path`` atomically (non-finite floats as ``null``)."""
+    return atomic_write_text(path, dumps_json(obj) + "\n")
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with plain JSON types only; every non-finite float (NaN, ±inf) becomes None.
+
+    The one sanitiser of every JSON evride writes (files, ``--json`` on stdout): JSON has no
+    NaN or Infinity (Python's ``json`` would write the non-standard tokens ``NaN`` and
+    ``Infinity``, which strict readers reject), so a missing or undefined number is ``null``.
+    Mappings become dicts (keys as given), tuples, lists and numpy arrays become lists, numpy
+    scalars Python numbers, paths strings. Anything else is returned as is (``json`` then
+    raises on what it cannot write).
+
+    Examples
+    --------
+    >>> json_safe({"a": float("nan"), "b": [1.0, float("inf")], "c": (2, "x")})
+    {'a': None, 'b': [1.0, None], 'c': [2, 'x']}
+    """
+    import math
+    from collections.abc import Mapping
+
+    import numpy as np
+
+    if isinstance(obj, float):  # also np.float64 (a float subclass)
+        return float(obj) if math.isfinite(obj) else None
+    if obj is None or isinstance(obj, (str, int)):
+        return obj
+    if isinstance(obj, Mapping):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [json_safe(v) for v in obj.tolist()] if obj.ndim else json_safe(obj.item())
+    if isinstance(obj, np.generic):
+        return json_safe(obj.item())
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def dumps_json(obj: Any, *, indent: int | None = 2) -> str:
+    """JSON text of :func:`json_safe` ``(obj)``, written with ``allow_nan=False``.
+
+    A non-finite float that ever slipped past the sanitiser fails loudly (``ValueError``)
+    instead of producing a file a strict JSON reader cannot read.
+    """
+    return json.dumps(json_safe(obj), indent=indent, sort_keys=False, allow_nan=False,
+                      default=_json_default)
 
 
 def _json_default(obj: Any) -> Any:
     import numpy as np
 
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
+    if isinstance(obj, (np.generic, np.ndarray, Path)):
+        return json_safe(obj)
     raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import os
 import sys
 from collections.abc import Iterator
@@ -125,11 +124,10 @@ def params_from_args(args: argparse.Namespace) -> Parameters:
 
 
 def print_json(obj: Any) -> None:
-    """One JSON object on stdout."""
-    from ..io import _json_default
+    """One JSON object on stdout (non-finite floats as ``null``, :func:`evride.io.json_safe`)."""
+    from ..io import dumps_json
 
-    json.dump(obj, sys.stdout, indent=2, default=_json_default)
-    sys.stdout.write("\n")
+    sys.stdout.write(dumps_json(obj) + "\n")
 
 
 def print_table(title: str, rows: list[tuple[str, Any]]) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from typing import Any
 
 from .. import cycles as _cycles
@@ -32,6 +33,9 @@ _ROWS: tuple[tuple[str, str], ...] = (
     ("limit_events_speed", "limit: motor speed (intervals)"),
     ("limit_events_regen", "limit: regen -> friction (intervals)"),
     ("limit_events_battery", "limit: battery (intervals)"),
+    ("trace_miss_max_kmh", "trace miss, max (km/h)"),
+    ("trace_miss_time_s", "trace miss > 2 km/h (s)"),
+    ("soc_floor_hit", "SOC floor hit (intervals)"),
 )
 
 
@@ -86,6 +90,9 @@ def run(args: argparse.Namespace) -> int:
     cycle_list = _cycle_list(args.cycle)
     results = {c.name: simulate_drive(c, params) for c in cycle_list}
     metrics = {name: r.metrics for name, r in results.items()}
+    for name, m in metrics.items():
+        for line in warnings_for(name, m, params):
+            print(f"evride drive: warning: {line}", file=sys.stderr)
 
     if args.out is not None:
         from ..io import atomic_write_json, staged_dir
@@ -93,12 +100,13 @@ def run(args: argparse.Namespace) -> int:
         with staged_dir(args.out) as stage:
             for name, res in results.items():
                 res.to_dataframe().to_csv(stage / f"{name}_timeseries.csv", index=False)
-                atomic_write_json(stage / f"{name}_summary.json", _json_ready(
-                    {"cycle": name, "source": res.cycle.source, "metrics": metrics[name],
-                     "parameters": params.to_dict()}))
+                atomic_write_json(stage / f"{name}_summary.json", {
+                    "cycle": name, "source": res.cycle.source, "metrics": metrics[name],
+                    "parameters": params.to_dict()})
 
     if args.json:
-        print_json(_json_ready(next(iter(metrics.values())) if len(metrics) == 1 else metrics))
+        # NaN (e.g. Wh/km of a cycle that does not move) is written as null (print_json)
+        print_json(next(iter(metrics.values())) if len(metrics) == 1 else metrics)
         return 0
     _print_table(metrics)
     if args.out is not None:
@@ -106,13 +114,36 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _json_ready(obj: Any) -> Any:
-    """NaN (e.g. Wh/km of a cycle that does not move) is not JSON: write null."""
-    if isinstance(obj, dict):
-        return {k: _json_ready(v) for k, v in obj.items()}
-    if isinstance(obj, float) and obj != obj:
-        return None
-    return obj
+def warnings_for(name: str, m: dict[str, Any], params: Any) -> list[str]:
+    """The one-line warnings of a cycle's metrics: a trace miss, the SOC floor, undelivered energy.
+
+    Parameters
+    ----------
+    name : str
+        Cycle name (for the message).
+    m : dict
+        :attr:`evride.powertrain.DriveResult.metrics` of one candidate.
+    params : Parameters
+        For the SOC floor in the message.
+    """
+    from ..powertrain.drive import TRACE_MISS_KMH
+
+    out: list[str] = []
+    if m["trace_miss_max_kmh"] > 0.0:
+        out.append(
+            f"cycle {name}: the vehicle cannot follow the speed trace: achieved speed up to "
+            f"{m['trace_miss_max_kmh']:.2f} km/h below the cycle, {m['trace_miss_time_s']:g} s "
+            f"more than {TRACE_MISS_KMH:g} km/h off (motor torque limit in "
+            f"{m['limit_events_torque']} intervals, battery discharge-power limit in "
+            f"{m['limit_events_power']}); see trace_miss_max_kmh, trace_miss_time_s")
+    if m["soc_floor_hit"] > 0 or m["battery_undelivered_energy_kwh"] > 0.0:
+        floor = (f"SOC held at the floor soc_min={params.battery.soc_min} in "
+                 f"{m['soc_floor_hit']} intervals, " if m["soc_floor_hit"] > 0 else "")
+        out.append(
+            f"cycle {name}: the battery could not deliver the demand: {floor}"
+            f"{m['battery_undelivered_energy_kwh']:.4g} kWh requested but not delivered "
+            f"(battery limit in {m['limit_events_battery']} intervals)")
+    return out
 
 
 def _print_table(metrics: dict[str, dict[str, Any]]) -> None:

@@ -148,14 +148,14 @@ class OptimizationResult:
             return cls(
                 best_genes=np.asarray(obj["best_genes"], dtype=float),
                 best_J=float(obj["best_J"]),
-                best_terms={k: float(v) for k, v in obj["best_terms"].items()},
+                best_terms={k: _num(v) for k, v in obj["best_terms"].items()},
                 best_metrics=dict(obj["best_metrics"]),
                 history=hist,
                 final_population_genes=np.asarray(obj["final_population_genes"], dtype=float),
                 final_population_J=np.asarray(obj["final_population_J"], dtype=float),
                 reference=ObjectiveReference.from_dict(obj["reference"]),
                 reference_metrics=dict(obj["reference_metrics"]),
-                reference_terms={k: float(v) for k, v in obj["reference_terms"].items()},
+                reference_terms={k: _num(v) for k, v in obj["reference_terms"].items()},
                 settings=dict(obj["settings"]),
                 seed=int(obj["seed"]),
                 stop_reason=str(obj["stop_reason"]),
@@ -163,6 +163,11 @@ class OptimizationResult:
         except (KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
             raise DataError(f"{str(path)!r} is not a readable evride optimisation result: "
                             f"{exc}") from None
+
+
+def _num(value: Any) -> float:
+    """A float read back from JSON, where a non-finite value was written as null."""
+    return math.nan if value is None else float(value)
 
 
 def _sampling_with(seeded: np.ndarray, local_fraction: float = 0.0,
@@ -395,6 +400,7 @@ def optimize_controller(
         ckpt = Checkpoint.load(resume)
         if ckpt.fingerprint != fingerprint:
             raise ParameterError(_mismatch_message(ckpt.settings, settings, str(resume)))
+        ckpt.check_against(resume, lo, hi, pop_size)
     out_path = Path(out_dir) if out_dir is not None else (Path(resume) if resume else None)
 
     own_executor = executor is None

@@ -9,6 +9,28 @@ power), runs the RINT pack and evaluates the capacity fade, through
 Limits are never silently clipped: every interval where the motor torque envelope, the
 battery discharge or charge power, or the motor speed limit acts is recorded in
 ``TractionTrace.limit_events`` with its time.
+
+Trace miss (as ADVISOR's and FASTSim's "trace not met"): where the motor envelope or the
+battery's discharge-power limit cannot deliver the driving force the cycle asks for, the
+vehicle does not follow the cycle. The achieved speed is re-integrated forward from the first
+such interval, interval by interval (the simple driver model of FASTSim):
+
+* every interval asks for the cycle's speed at its end, starting from the *achieved* speed at
+  its start (a driver who fell behind tries to get back onto the trace);
+* if that request fits the limits it is met, and the vehicle is back on the cycle;
+* otherwise the achieved end speed v_e is the one at which the request from the achieved start
+  speed just reaches the limit: the largest v_e whose Eq. 1 force at v̄ = (v_s + v_e)/2, a =
+  (v_e − v_s)/Δt the capped torque (envelope T_max(ω(v̄)) and the battery's discharge power,
+  both evaluated at the achieved shaft speed) can deliver. It is found by a bracketing search
+  (the request grows and the cap shrinks with v_e) to ~1e-9 of the interval's speed range;
+  the interval's motor torque, losses and DC power are those of that capped operating point.
+
+Braking intervals are always met (the friction brakes take what regeneration cannot), so the
+vehicle rejoins the cycle at the next deceleration at the latest. The motor-speed limit is
+only flagged: it does not cap the torque. Runs that never hit a driving limit skip the
+re-integration altogether and keep the vectorised numbers bit for bit. The energy books of
+the re-integrated intervals use the delivered wheel force, so wheel energy + driveline and
+motor losses + friction-brake energy equals the DC energy at the inverter in every run.
 """
 
 from __future__ import annotations
@@ -22,16 +44,25 @@ import numpy as np
 from ..cycles import DriveCycle
 from ..params import Parameters
 from .battery import BatteryTrace
-from .longitudinal import RoadLoad, road_load, wheel_to_motor
+from .longitudinal import RoadLoad, road_load, road_load_intervals, wheel_to_motor
 from .motor import RPM_PER_RAD_S, MotorModel
 
 if TYPE_CHECKING:  # pandas is imported lazily (only to_dataframe needs it)
     import pandas as pd
 
-__all__ = ["DriveResult", "LimitEvents", "TractionTrace", "simulate_drive", "traction_power"]
+__all__ = ["TRACE_MISS_KMH", "DriveResult", "LimitEvents", "TractionTrace", "simulate_drive",
+           "traction_power"]
 
 # A request counts as limited only if it exceeds the limit by more than round-off.
 _TOL = 1e-9
+
+#: a trace miss larger than this (km/h) counts towards ``trace_miss_time_s``
+TRACE_MISS_KMH = 2.0
+
+# Trace-miss search: rounds of a grid of _GRID points between a feasible and an infeasible end
+# speed; 4 rounds of 256 sub-intervals narrow the bracket by 256**4 ≈ 4e9.
+_GRID = 257
+_ROUNDS = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,15 +95,18 @@ class TractionTrace:
     dt_s, t_mid_s : numpy.ndarray
         Interval durations and mid times (s).
     speed_mean_m_per_s, acceleration_m_per_s2 : numpy.ndarray
-        v̄ and a of each interval.
+        v̄ and a of each interval of the achieved trace (the cycle's where it is followed).
     wheel_force_N, wheel_power_W : numpy.ndarray
-        Tractive force and power F·v̄ demanded by the cycle (Eq. 1), + driving, − braking.
+        Tractive force and power F·v̄ at the wheels (Eq. 1 along the achieved trace), +
+        driving, − braking: the cycle's demand where it is followed, the delivered force
+        where a driving limit caps it (a trace miss).
     wheel_torque_Nm, wheel_speed_rad_per_s : numpy.ndarray
         Demanded wheel torque and wheel speed.
     motor_speed_rad_per_s : numpy.ndarray
         Shaft speed ω = ratio·v̄/r_w.
     motor_torque_request_Nm : numpy.ndarray
-        Shaft torque that would follow the cycle exactly (η_T applied).
+        Shaft torque that would follow the cycle exactly (η_T applied); in a re-integrated
+        interval, the torque that would bring the achieved start speed to the cycle's end speed.
     motor_torque_max_Nm : numpy.ndarray
         Envelope min(T_peak, P_max/ω) at ω.
     motor_torque_Nm : numpy.ndarray
@@ -81,17 +115,27 @@ class TractionTrace:
         T·ω and the motor + inverter loss (W).
     power_electric_W : numpy.ndarray
         DC power at the inverter, motor_power_mech_W + motor_loss_W (+ drawn, − returned).
+    driveline_loss_W : numpy.ndarray
+        Loss of the single reduction, |T·ω − F_motor·v̄| (W, ≥ 0): T·ω·(1 − η_T) driving,
+        |T·ω|·(1/η_T − 1) braking.
     friction_brake_power_W : numpy.ndarray
         Braking power dissipated in the friction brakes (W, ≥ 0).
     traction_shortfall_W : numpy.ndarray
-        Driving wheel power demanded but not delivered because of a limit (W, ≥ 0).
+        Driving wheel power demanded but not delivered because of a limit (W, ≥ 0): in a
+        missed interval, the request's F·v̄ (from the achieved start speed to the cycle's end
+        speed) minus the delivered wheel power.
+    speed_achieved_m_per_s : numpy.ndarray, shape (N,)
+        Achieved speed at the cycle's time points (m/s): the cycle speed where it is followed.
+    trace_miss_m_per_s : numpy.ndarray, shape (N,)
+        Achieved − cycle speed (m/s, ≤ 0 in a miss; exactly 0 where the cycle is followed).
     limit_events : dict[str, LimitEvents]
         ``"torque"`` (driving torque above the envelope), ``"power"`` (inverter power above
-        the battery's discharge limit), ``"speed"`` (shaft speed above the maximum),
+        the battery's discharge limit; each of these two is a trace miss), ``"speed"`` (shaft
+        speed above the maximum: flagged, not capped),
         ``"regen_torque"`` and ``"regen_power"`` (regeneration limited by the envelope or the
         battery's charge limit; the friction brakes take the rest: not a violation).
     road_load : RoadLoad
-        The Eq. 1 terms.
+        The Eq. 1 terms of the cycle (the demand, as if it were followed throughout).
     """
 
     dt_s: np.ndarray
@@ -113,10 +157,28 @@ class TractionTrace:
     traction_shortfall_W: np.ndarray
     limit_events: dict[str, LimitEvents]
     road_load: RoadLoad = field(repr=False)
+    driveline_loss_W: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    speed_achieved_m_per_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    trace_miss_m_per_s: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     def energy_kWh(self, power_W: np.ndarray) -> float:
         """∫power dt of one of the per-interval series (kWh)."""
         return float(np.asarray(power_W) @ self.dt_s / 3.6e6)
+
+    @property
+    def trace_miss_max_kmh(self) -> float:
+        """max |achieved − cycle speed| (km/h); 0.0 where the cycle is followed throughout."""
+        miss = self.trace_miss_m_per_s
+        return float(np.max(np.abs(miss))) * 3.6 if miss.size else 0.0
+
+    @property
+    def trace_miss_time_s(self) -> float:
+        """Time (s) of the intervals that end more than :data:`TRACE_MISS_KMH` off the cycle."""
+        miss = self.trace_miss_m_per_s
+        if miss.size < 2:
+            return 0.0
+        off = np.abs(miss[1:]) * 3.6 > TRACE_MISS_KMH
+        return float(np.sum(self.dt_s[off]))
 
 
 def traction_power(cycle: DriveCycle, params: Parameters) -> TractionTrace:
@@ -143,10 +205,51 @@ def traction_power(cycle: DriveCycle, params: Parameters) -> TractionTrace:
     -------
     TractionTrace
     """
+    motor = MotorModel.from_params(params.motor)
+    rl = road_load(cycle, params.vehicle)
+    pts = _operating_points(rl, params, motor)
+    v_ach = np.array(cycle.speed_m_per_s, dtype=float, copy=True)
+    if np.any(pts["over_torque"] | pts["over_power"]):
+        pts = _reintegrate(cycle, rl, pts, params, motor, v_ach)
+    t_mid = rl.t_mid_s
+    events = {
+        "torque": LimitEvents.from_mask(pts["over_torque"], t_mid),
+        "power": LimitEvents.from_mask(pts["over_power"], t_mid),
+        "speed": LimitEvents.from_mask(pts["over_speed"], t_mid),
+        "regen_torque": LimitEvents.from_mask(pts["regen_torque_lim"], t_mid),
+        "regen_power": LimitEvents.from_mask(pts["regen_power_lim"], t_mid),
+    }
+    return TractionTrace(
+        dt_s=rl.dt_s,
+        t_mid_s=t_mid,
+        speed_mean_m_per_s=pts["speed_mean"],
+        acceleration_m_per_s2=pts["acceleration"],
+        wheel_force_N=pts["wheel_force"],
+        wheel_power_W=pts["wheel_power"],
+        wheel_torque_Nm=pts["wheel_torque"],
+        wheel_speed_rad_per_s=pts["wheel_speed"],
+        motor_speed_rad_per_s=pts["w"],
+        motor_torque_request_Nm=pts["t_req"],
+        motor_torque_max_Nm=pts["t_env"],
+        motor_torque_Nm=pts["torque"],
+        motor_power_mech_W=pts["p_mech"],
+        motor_loss_W=pts["loss"],
+        power_electric_W=pts["p_elec"],
+        friction_brake_power_W=pts["friction"],
+        traction_shortfall_W=pts["shortfall"],
+        limit_events=events,
+        road_load=rl,
+        driveline_loss_W=pts["driveline_loss"],
+        speed_achieved_m_per_s=v_ach,
+        trace_miss_m_per_s=v_ach - cycle.speed_m_per_s,
+    )
+
+
+def _operating_points(rl: RoadLoad, params: Parameters,
+                      motor: MotorModel) -> dict[str, np.ndarray]:
+    """Motor and limits on the intervals of ``rl`` (the vectorised backward step)."""
     veh = params.vehicle
     bat = params.battery
-    motor = MotorModel.from_params(params.motor)
-    rl = road_load(cycle, veh)
     t_req, w = wheel_to_motor(rl.wheel_torque_Nm, rl.wheel_speed_rad_per_s, veh)
     t_req = np.where(rl.moving, t_req, 0.0)
     t_env = motor.max_torque_Nm(w)
@@ -191,38 +294,99 @@ def traction_power(cycle: DriveCycle, params: Parameters) -> TractionTrace:
     f_rest = np.where(torque == t_req, 0.0, rl.force_N - f_motor)
     friction = np.where(braking, -f_rest * rl.speed_mean_m_per_s, 0.0)
     shortfall = np.where(driving, f_rest * rl.speed_mean_m_per_s, 0.0)
-    t_mid = rl.t_mid_s
-    events = {
-        "torque": LimitEvents.from_mask(over_torque, t_mid),
-        "power": LimitEvents.from_mask(over_power, t_mid),
-        "speed": LimitEvents.from_mask(over_speed, t_mid),
-        "regen_torque": LimitEvents.from_mask(regen_torque_lim, t_mid),
-        "regen_power": LimitEvents.from_mask(regen_power_lim, t_mid),
+    return {
+        "speed_mean": rl.speed_mean_m_per_s,
+        "acceleration": rl.acceleration_m_per_s2,
+        "wheel_force": rl.force_N,
+        "wheel_power": rl.power_W,
+        "wheel_torque": rl.wheel_torque_Nm,
+        "wheel_speed": rl.wheel_speed_rad_per_s,
+        "w": w,
+        "t_req": t_req,
+        "t_env": t_env,
+        "torque": torque,
+        "p_mech": p_mech,
+        "loss": loss,
+        "p_elec": p_elec,
+        "f_motor": f_motor,
+        "driveline_loss": np.abs(p_mech - f_motor * rl.speed_mean_m_per_s),
+        "friction": np.maximum(friction, 0.0),
+        "shortfall": np.maximum(shortfall, 0.0),
+        "over_torque": over_torque,
+        "over_power": over_power,
+        "over_speed": over_speed,
+        "regen_torque_lim": regen_torque_lim,
+        "regen_power_lim": regen_power_lim,
     }
-    return TractionTrace(
-        dt_s=rl.dt_s,
-        t_mid_s=t_mid,
-        speed_mean_m_per_s=rl.speed_mean_m_per_s,
-        acceleration_m_per_s2=rl.acceleration_m_per_s2,
-        wheel_force_N=rl.force_N,
-        wheel_power_W=rl.power_W,
-        wheel_torque_Nm=rl.wheel_torque_Nm,
-        wheel_speed_rad_per_s=rl.wheel_speed_rad_per_s,
-        motor_speed_rad_per_s=w,
-        motor_torque_request_Nm=t_req,
-        motor_torque_max_Nm=t_env,
-        motor_torque_Nm=torque,
-        motor_power_mech_W=p_mech,
-        motor_loss_W=loss,
-        power_electric_W=p_elec,
-        friction_brake_power_W=np.maximum(friction, 0.0),
-        traction_shortfall_W=np.maximum(shortfall, 0.0),
-        limit_events=events,
-        road_load=rl,
-    )
 
 
-#: metric keys of :attr:`DriveResult.metrics` (DESIGN §6 plus limit counts)
+def _points_between(v0: float | np.ndarray, v1: float | np.ndarray, dt: float,
+                    params: Parameters, motor: MotorModel) -> dict[str, np.ndarray]:
+    """:func:`_operating_points` of intervals from speed ``v0`` to ``v1`` (broadcast)."""
+    a0, a1 = np.broadcast_arrays(np.atleast_1d(np.asarray(v0, dtype=float)),
+                                 np.atleast_1d(np.asarray(v1, dtype=float)))
+    rl = road_load_intervals(a0, a1, np.full(a0.shape, dt), params.vehicle)
+    return _operating_points(rl, params, motor)
+
+
+def _capped(p: dict[str, np.ndarray], j: int = 0) -> bool:
+    return bool(p["over_torque"][j] or p["over_power"][j])
+
+
+def _reintegrate(cycle: DriveCycle, rl: RoadLoad, pts: dict[str, np.ndarray],
+                 params: Parameters, motor: MotorModel,
+                 v_ach: np.ndarray) -> dict[str, np.ndarray]:
+    """Forward re-integration of the achieved speed (module docstring); fills ``v_ach``."""
+    out = {k: np.array(a, copy=True) for k, a in pts.items()}
+    v = cycle.speed_m_per_s
+    dt = rl.dt_s
+    veh = params.vehicle
+    inertia = veh.mass_kg * veh.rotating_mass_factor
+    limited = pts["over_torque"] | pts["over_power"]
+    for k in range(int(np.argmax(limited)), dt.size):
+        vs = float(v_ach[k])
+        if vs == v[k] and not limited[k]:
+            continue  # on the cycle and within the limits: the vectorised values stand
+        req = _points_between(vs, v[k + 1], dt[k], params, motor)
+        if not _capped(req):
+            got, j, v_end = req, 0, float(v[k + 1])
+        else:
+            # bracket [lo, hi]: coasting from vs (no drive force) is feasible; the cycle's end
+            # speed is not
+            coast = _points_between(vs, vs, dt[k], params, motor)
+            lo = max(0.0, vs - float(coast["wheel_force"][0]) * dt[k] / inertia)
+            hi = float(v[k + 1])
+            lo = min(lo, hi)
+            got, j, v_end = req, 0, hi
+            for _ in range(_ROUNDS):
+                grid = np.linspace(lo, hi, _GRID)
+                cand = _points_between(vs, grid, dt[k], params, motor)
+                capped = cand["over_torque"] | cand["over_power"]
+                first = int(np.argmax(capped)) if capped.any() else _GRID - 1
+                if first == 0:  # not even coasting fits (a steep grade): stay at lo, capped
+                    got, j, v_end = cand, 0, float(grid[0])
+                    break
+                lo, hi = float(grid[first - 1]), float(grid[first])
+                got, j, v_end = cand, first, hi
+        for key, arr in out.items():
+            arr[k] = got[key][j]
+        if _capped(got, j):
+            # the capped operating point: the delivered force is the wheel force of the
+            # achieved trace (the remainder is the residual of the search, not a demand)
+            f_del = float(got["f_motor"][j])
+            vbar = float(got["speed_mean"][j])
+            out["wheel_force"][k] = f_del
+            out["wheel_power"][k] = f_del * vbar
+            out["wheel_torque"][k] = f_del * veh.wheel_radius_m
+            out["t_req"][k] = req["t_req"][0]
+            out["shortfall"][k] = max(float(req["wheel_power"][0]) - f_del * vbar, 0.0)
+            out["friction"][k] = 0.0
+        v_ach[k + 1] = v_end
+    return out
+
+
+#: metric keys of :attr:`DriveResult.metrics` (DESIGN §6 plus limit counts and the
+#: nothing-silently-wrong checks: trace miss, SOC floor, energy the pack could not deliver)
 METRIC_KEYS = (
     "distance_km", "duration_s", "max_speed_kmh", "mean_speed_kmh", "idle_time_s", "n_stops",
     "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
@@ -230,6 +394,8 @@ METRIC_KEYS = (
     "wheel_energy_out_kwh", "wheel_energy_in_kwh", "friction_brake_energy_kwh",
     "motor_loss_energy_kwh", "limit_events_torque", "limit_events_power",
     "limit_events_speed", "limit_events_regen", "limit_events_battery",
+    "driveline_loss_energy_kwh", "trace_miss_max_kmh", "trace_miss_time_s", "soc_floor_hit",
+    "battery_undelivered_energy_kwh",
 )
 
 
@@ -294,6 +460,13 @@ class DriveResult:
             "limit_events_speed": np.full(n, ev["speed"].count),
             "limit_events_regen": np.full(n, ev["regen_torque"].count + ev["regen_power"].count),
             "limit_events_battery": bt.limited(),
+            "driveline_loss_energy_kwh": np.full(n, tr.energy_kWh(tr.driveline_loss_W)),
+            "trace_miss_max_kmh": np.full(n, tr.trace_miss_max_kmh),
+            "trace_miss_time_s": np.full(n, tr.trace_miss_time_s),
+            "soc_floor_hit": bt.limit_counts()["soc_min"],
+            # row sums as the other battery energies (batch == single, bit for bit)
+            "battery_undelivered_energy_kwh":
+                (np.maximum(bt.power_request_W - bt.power_W, 0.0) * bt.dt_s).sum(axis=1) / 3.6e6,
         }
         return out
 
@@ -303,7 +476,12 @@ class DriveResult:
 
         Plain Python numbers for a single candidate (P = 1), (P,) arrays otherwise; keys in
         :data:`METRIC_KEYS`. ``wh_per_km`` is the net battery energy per distance; the
-        ``limit_events_*`` values count limited intervals.
+        ``limit_events_*`` values count limited intervals. ``trace_miss_max_kmh`` is
+        max |achieved − cycle speed| and ``trace_miss_time_s`` the time more than
+        :data:`TRACE_MISS_KMH` off the cycle (module docstring); ``soc_floor_hit`` counts the
+        intervals whose current the SOC floor cut (the SOC never goes below ``soc_min``);
+        ``battery_undelivered_energy_kwh`` is the requested terminal energy the pack's limits
+        did not deliver (0 when no battery limit acts).
         """
         arrays = self.metrics_arrays()
         if self.n_candidates > 1:
@@ -317,7 +495,9 @@ class DriveResult:
     def to_dataframe(self, p: int = 0) -> pd.DataFrame:
         """Time series of candidate ``p``, one row per cycle interval.
 
-        Columns: ``time_s`` (interval start), ``time_end_s``, ``speed_kmh`` (mean speed),
+        Columns: ``time_s`` (interval start), ``time_end_s``, ``speed_kmh`` (mean achieved
+        speed), ``cycle_speed_kmh`` (the cycle's mean speed), ``achieved_speed_end_kmh`` and
+        ``trace_miss_kmh`` (achieved speed and achieved − cycle speed at the interval end),
         ``acceleration_m_per_s2``, ``wheel_force_N``, ``wheel_power_W``, ``motor_speed_rpm``,
         ``motor_torque_Nm``, ``motor_loss_W``, ``power_electric_W``,
         ``friction_brake_power_W``, ``battery_power_W``, ``battery_current_A``,
@@ -332,6 +512,9 @@ class DriveResult:
             "time_s": t[:-1],
             "time_end_s": t[1:],
             "speed_kmh": tr.speed_mean_m_per_s * 3.6,
+            "cycle_speed_kmh": tr.road_load.speed_mean_m_per_s * 3.6,
+            "achieved_speed_end_kmh": tr.speed_achieved_m_per_s[1:] * 3.6,
+            "trace_miss_kmh": tr.trace_miss_m_per_s[1:] * 3.6,
             "acceleration_m_per_s2": tr.acceleration_m_per_s2,
             "wheel_force_N": tr.wheel_force_N,
             "wheel_power_W": tr.wheel_power_W,

@@ -16,7 +16,7 @@ import numpy as np
 from ..cycles import DriveCycle
 from ..params import VehicleParams
 
-__all__ = ["RoadLoad", "road_load", "wheel_to_motor"]
+__all__ = ["RoadLoad", "road_load", "road_load_intervals", "wheel_to_motor"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,9 +89,29 @@ def road_load(cycle: DriveCycle, vehicle: VehicleParams) -> RoadLoad:
     """
     t = cycle.time_s
     v = cycle.speed_m_per_s
-    dt = np.diff(t)
-    vbar = 0.5 * (v[1:] + v[:-1])
-    acc = np.diff(v) / dt
+    return road_load_intervals(v[:-1], v[1:], np.diff(t), vehicle, 0.5 * (t[1:] + t[:-1]))
+
+
+def road_load_intervals(v_start: np.ndarray, v_end: np.ndarray, dt_s: np.ndarray,
+                        vehicle: VehicleParams, t_mid_s: np.ndarray | None = None) -> RoadLoad:
+    """Eq. 1 on intervals given by their start and end speeds (the kernel of :func:`road_load`).
+
+    The powertrain's trace-miss re-integration uses it for intervals that start off the cycle
+    (at the achieved speed). v̄ = (v_start + v_end)/2, a = (v_end − v_start)/Δt.
+
+    Parameters
+    ----------
+    v_start, v_end, dt_s : numpy.ndarray
+        Speeds at the interval ends (m/s) and the durations (s), one shape.
+    vehicle : VehicleParams
+    t_mid_s : numpy.ndarray, optional
+        Interval mid times (s) to carry into the result; default zeros.
+    """
+    v0 = np.asarray(v_start, dtype=float)
+    v1 = np.asarray(v_end, dtype=float)
+    dt = np.asarray(dt_s, dtype=float)
+    vbar = 0.5 * (v1 + v0)
+    acc = (v1 - v0) / dt
     moving = vbar > 0.0
     m = vehicle.mass_kg
     g = vehicle.gravity_m_per_s2
@@ -107,7 +127,7 @@ def road_load(cycle: DriveCycle, vehicle: VehicleParams) -> RoadLoad:
     r_w = vehicle.wheel_radius_m
     return RoadLoad(
         dt_s=dt,
-        t_mid_s=0.5 * (t[1:] + t[:-1]),
+        t_mid_s=np.zeros_like(vbar) if t_mid_s is None else np.asarray(t_mid_s, dtype=float),
         speed_mean_m_per_s=vbar,
         acceleration_m_per_s2=acc,
         force_inertia_N=np.where(moving, f_inertia, 0.0),
