@@ -7,6 +7,8 @@ A config file overrides any parameter of a named set::
     iso_class = "B"
     [suspension]
     sprung_mass_kg = 1400.0
+    [actuator]
+    max_force_rate_N_per_s = inf   # TOML's inf and -inf are floats: "no limit"
 
 Values are type-checked with pydantic at this I/O edge (STYLE §2); physical checks are the
 dataclasses' own. Any error names the key path, e.g. ``suspension.sprung_mass_kg``.
@@ -23,7 +25,13 @@ from typing import Any
 import pydantic
 
 from .errors import ConfigError, ParameterError
-from .params import SECTION_TYPES, Parameters, get_parameter_set
+from .params import (
+    MOVED_KEYS,
+    SECTION_TYPES,
+    Parameters,
+    get_parameter_set,
+    moved_key_message,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -115,6 +123,8 @@ def apply_overrides(params: Parameters, overrides: dict[str, Any], *,
         names = {f.name for f in dataclasses.fields(cls)}
         for key, value in body.items():
             if key not in names:
+                if (section, key) in MOVED_KEYS:
+                    raise ConfigError(f"{source}: {moved_key_message(section, key)}")
                 import difflib
 
                 close = difflib.get_close_matches(key, names, n=1)

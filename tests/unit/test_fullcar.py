@@ -11,7 +11,7 @@ import scipy.linalg
 import scipy.signal
 
 from evride.errors import ParameterError
-from evride.params import SuspensionParams
+from evride.params import ActuatorParams, SuspensionParams
 from evride.suspension.discretize import (
     N_PLANT,
     discretize,
@@ -158,7 +158,7 @@ def test_airborne_mode_constant_term(model: FullCarModel) -> None:
     expected = -0.5 * model.static_tyre_load_N[0] / model.unsprung_mass_kg[0] * 0.002 ** 2
     assert x1[3] == pytest.approx(expected, rel=0.01)
     assert np.all(plant.gamma_r0[1][:, 0] == 0) and np.all(plant.gamma_r1[1][:, 0] == 0)
-    assert plant.lag_decay == pytest.approx(np.exp(-0.002 / SUSP.actuator_time_constant_s))
+    assert plant.lag_decay == pytest.approx(np.exp(-0.002 / ActuatorParams().time_constant_s))
     if model.active:
         np.testing.assert_allclose(plant.phi[0][14:, 14:], plant.lag_decay * np.eye(4),
                                    atol=1e-15)

@@ -240,9 +240,12 @@ def test_fuzzy_batch_and_default_batch():
     batch = fuzzy.fuzzy_batch(genes, control)
     assert batch.kind == FUZZY and batch.size == 4
     assert batch.surfaces.shape == (4, fuzzy.TABLE_ROWS, 2 * 17 * 17)
-    assert batch.max_force_N == control.fuzzy_max_force_N
-    assert batch.velocity_scale_m_per_s == control.fuzzy_velocity_scale_m_per_s
-    assert batch.acceleration_scale_m_per_s2 == control.fuzzy_acceleration_scale_m_per_s2
+    # per-candidate scales, shape (P,)
+    assert np.array_equal(batch.max_force_N, np.full(4, control.fuzzy_max_force_N))
+    assert np.array_equal(batch.velocity_scale_m_per_s,
+                          np.full(4, control.fuzzy_velocity_scale_m_per_s))
+    assert np.array_equal(batch.acceleration_scale_m_per_s2,
+                          np.full(4, control.fuzzy_acceleration_scale_m_per_s2))
     assert np.array_equal(batch.genes, genes)
     ctrl = fuzzy.FuzzyController.from_genes(genes[2], control)
     assert np.array_equal(batch.surfaces[2], ctrl.tables())

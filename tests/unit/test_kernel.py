@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import pickle
 from dataclasses import dataclass
 
@@ -70,7 +71,8 @@ def _reference_run(setup: RideSetup, c_sky: float, params: Parameters) -> dict[s
     """The same closed loop stepped in physical coordinates with DiscretePlant (numpy)."""
     susp = params.suspension
     active = c_sky > 0
-    model = FullCarModel.from_params(susp, active=active)
+    f_lim = params.actuator.max_force_N
+    model = FullCarModel.from_params(susp, active=active, actuator=params.actuator)
     plant = discretize(model, setup.dt_s, liftoff=susp.tyre_liftoff)
     z = setup.z_road_m
     x = np.zeros(18)
@@ -82,6 +84,7 @@ def _reference_run(setup: RideSetup, c_sky: float, params: Parameters) -> dict[s
         v_corner = qd[0] + model.corner_x_m * qd[1] + model.corner_y_m * qd[2]
         u = -c_sky * v_corner if active else np.zeros(4)
         held = u + 0.5 * (u - u_prev) if k > 0 else u
+        held = np.clip(held, -f_lim, f_lim)  # the actuator's force limit
         u_prev = u
         airborne = q[3:] - z[k] > model.static_tyre_deflection_m
         mode = int(np.sum(airborne * (1 << np.arange(4)))) if susp.tyre_liftoff else 0
@@ -102,6 +105,8 @@ def test_kernel_equals_physical_stepping(c_sky: float) -> None:
     ser = run_ride_single(setup, batch, output_dt_s=setup.dt_s)
     ref = _reference_run(setup, c_sky, params)
     assert np.any(ref["mode"] != 0), "test road should lift a wheel"
+    if c_sky > 0:  # the 1 kN force limit is exercised too
+        assert ser.metrics.force_limit_fraction[0] > 0
     scale = np.abs(ref["travel"]).max()
     np.testing.assert_allclose(ser.signals["z_body_m"], ref["z_body"], rtol=0, atol=1e-10 * scale)
     for i, c in enumerate(CORNERS):
@@ -221,6 +226,35 @@ def test_candidate_in_batch_equals_candidate_alone(rough: RideSetup,
     assert not full.diverged.any()
 
 
+def test_per_candidate_fuzzy_scales_in_one_call(rough: RideSetup,
+                                                genes64: np.ndarray) -> None:
+    # Candidates with different velocity, acceleration and force scales in ONE kernel call:
+    # each bit for bit what it is with its scales given as ControlParams, alone.
+    control = rough.params.control
+    base = fuzzy_batch(genes64[:4], control)
+    assert base.max_force_N.shape == (4,) and np.all(base.max_force_N == 1000.0)
+    vs = control.fuzzy_velocity_scale_m_per_s * np.array([1.0, 1.5, 0.7, 1.0])
+    acs = control.fuzzy_acceleration_scale_m_per_s2 * np.array([1.0, 1.0, 1.3, 1.0])
+    fm = control.fuzzy_max_force_N * np.array([1.0, 0.8, 1.0, 0.6])
+    mixed = dataclasses.replace(base, velocity_scale_m_per_s=vs,
+                                acceleration_scale_m_per_s2=acs, max_force_N=fm)
+    np.testing.assert_array_equal(mixed.select([1, 3]).max_force_N, fm[[1, 3]])
+    full = run_ride_batch(rough, mixed)
+    for i in range(4):
+        own = dataclasses.replace(control, fuzzy_velocity_scale_m_per_s=float(vs[i]),
+                                  fuzzy_acceleration_scale_m_per_s2=float(acs[i]),
+                                  fuzzy_max_force_N=float(fm[i]))
+        alone = run_ride_batch(rough, fuzzy_batch(genes64[i], own))
+        for key in (*METRIC_KEYS, "actuator_electric_power_interval_W"):
+            np.testing.assert_array_equal(getattr(full, key)[i], getattr(alone, key)[0],
+                                          err_msg=f"{key} of candidate {i}")
+    assert full.ride_index_m_s2[1] != run_ride_batch(rough, base.select(1)).ride_index_m_s2[0]
+    with pytest.raises(ParameterError, match="max_force_N of shape"):
+        dataclasses.replace(base, max_force_N=np.ones(3))
+    with pytest.raises(ParameterError, match="velocity_scale_m_per_s"):
+        run_ride_batch(rough, dataclasses.replace(base, velocity_scale_m_per_s=[1, 1, 0, 1]))
+
+
 def test_setup_pickles(rough: RideSetup) -> None:
     clone = pickle.loads(pickle.dumps(rough))
     batch = ControllerBatch.skyhook(900.0)
@@ -257,12 +291,15 @@ def test_liftoff_on_rough_road() -> None:
 
 
 def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
+    # Without the actuator's force limit (at 1 kN the runaway candidate would only saturate).
+    rough = dataclasses.replace(
+        rough, params=rough.params.replace(actuator={"max_force_N": math.inf}))
     stable = controller_from_name("fuzzy", rough.params, size=3)
     f_max = 1e7
     # Candidate 1: u = −Dd/a_s, so F = −u·F_max pushes along the corner acceleration with a
     # loop gain F_max/(a_s·m_corner) ≫ 1 (DESIGN §4 stability): it blows up within
     # milliseconds. Candidates 0 and 2: the default surface scaled back to its 1 kN force.
-    surfaces = fuzzy.scale_tables(stable.surfaces, stable.max_force_N / f_max)
+    surfaces = fuzzy.scale_tables(stable.surfaces, stable.max_force_N[0] / f_max)
     surfaces[1] = fuzzy.tabulate(lambda d, dd: -dd, fuzzy.default_breakpoints(),
                                  fuzzy.table_points(stable.surfaces))
     mixed = dataclasses.replace(stable, surfaces=surfaces, max_force_N=f_max)

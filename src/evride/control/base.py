@@ -23,6 +23,9 @@ CONTROLLER_NAMES = tuple(KIND_NAMES.values())
 
 __all__ = ["CONTROLLER_NAMES", "FUZZY", "PASSIVE", "SKYHOOK", "ControllerBatch"]
 
+# The per-candidate fuzzy scales (arrays of shape (P,)).
+_SCALES = ("velocity_scale_m_per_s", "acceleration_scale_m_per_s2", "max_force_N")
+
 
 @dataclass(frozen=True, eq=False)
 class ControllerBatch:
@@ -45,8 +48,12 @@ class ControllerBatch:
         coordinates (t_d, t_Dd) in [0, 1]², row-major, as interleaved pairs (N, D), the
         centroid's numerator and denominator (u = N/D). Shape (P, 1, 1) of zeros for other
         kinds.
-    velocity_scale_m_per_s, acceleration_scale_m_per_s2, max_force_N : float
-        Fuzzy input scales and output force scale.
+    velocity_scale_m_per_s, acceleration_scale_m_per_s2, max_force_N : numpy.ndarray, (P,)
+        Fuzzy input scales v_s, a_s and output force scale F_max (F = −u·F_max) per
+        candidate, so that one kernel call can evaluate candidates with different scales. A
+        scalar (or a length-1 array) is broadcast to all P candidates. The actuator's force
+        limit is not one of them: it is a property of the car
+        (:class:`~evride.params.ActuatorParams`).
     genes : numpy.ndarray or None, shape (P, 15)
         The GA genes the surfaces were built from (fuzzy only), kept for reporting.
     """
@@ -54,9 +61,9 @@ class ControllerBatch:
     kind: int
     skyhook_damping_Ns_per_m: np.ndarray
     surfaces: np.ndarray
-    velocity_scale_m_per_s: float = 1.0
-    acceleration_scale_m_per_s2: float = 1.0
-    max_force_N: float = 0.0
+    velocity_scale_m_per_s: np.ndarray | float = 1.0
+    acceleration_scale_m_per_s2: np.ndarray | float = 1.0
+    max_force_N: np.ndarray | float = 0.0
     genes: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -69,6 +76,18 @@ class ControllerBatch:
                 f"ControllerBatch: surfaces shape {s.shape} must be 3-D with P = {c.shape[0]}")
         object.__setattr__(self, "skyhook_damping_Ns_per_m", c)
         object.__setattr__(self, "surfaces", s)
+        for name in _SCALES:
+            try:
+                v = np.asarray(getattr(self, name), dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    f"ControllerBatch.{name}={getattr(self, name)!r} must be numbers") from None
+            if v.ndim > 1 or (v.ndim == 1 and v.shape[0] not in (1, c.shape[0])):
+                raise ParameterError(
+                    f"ControllerBatch.{name} of shape {v.shape} must be a scalar or shape "
+                    f"({c.shape[0]},)"
+                )
+            object.__setattr__(self, name, np.array(np.broadcast_to(v.reshape(-1), c.shape)))
 
     @property
     def size(self) -> int:
@@ -87,9 +106,9 @@ class ControllerBatch:
             kind=self.kind,
             skyhook_damping_Ns_per_m=self.skyhook_damping_Ns_per_m[idx],
             surfaces=self.surfaces[idx],
-            velocity_scale_m_per_s=self.velocity_scale_m_per_s,
-            acceleration_scale_m_per_s2=self.acceleration_scale_m_per_s2,
-            max_force_N=self.max_force_N,
+            velocity_scale_m_per_s=self.velocity_scale_m_per_s[idx],
+            acceleration_scale_m_per_s2=self.acceleration_scale_m_per_s2[idx],
+            max_force_N=self.max_force_N[idx],
             genes=None if self.genes is None else self.genes[idx],
         )
 

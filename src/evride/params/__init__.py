@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..errors import ParameterError
+from .actuator import ELECTRICAL_MODELS, ActuatorParams
 from .battery import AgingParams, BatteryParams
 from .control import ControlParams
 from .motor import MotorParams
@@ -24,6 +25,9 @@ from .suspension import SuspensionParams
 from .vehicle import VehicleParams
 
 __all__ = [
+    "ELECTRICAL_MODELS",
+    "MOVED_KEYS",
+    "ActuatorParams",
     "AgingParams",
     "BatteryParams",
     "ControlParams",
@@ -36,6 +40,7 @@ __all__ = [
     "SuspensionParams",
     "VehicleParams",
     "get_parameter_set",
+    "moved_key_message",
     "parameter_set_names",
 ]
 
@@ -49,6 +54,7 @@ class Parameters:
     battery: BatteryParams = field(default_factory=BatteryParams)
     aging: AgingParams = field(default_factory=AgingParams)
     suspension: SuspensionParams = field(default_factory=SuspensionParams)
+    actuator: ActuatorParams = field(default_factory=ActuatorParams)
     control: ControlParams = field(default_factory=ControlParams)
     road: RoadParams = field(default_factory=RoadParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
@@ -73,8 +79,10 @@ class Parameters:
             current = getattr(self, name)
             unknown = set(changes) - {f.name for f in dataclasses.fields(current)}
             if unknown:
+                moved = [moved_key_message(name, k) for k in sorted(unknown)
+                         if (name, k) in MOVED_KEYS]
                 raise ParameterError(
-                    f"unknown key(s) {sorted(unknown)} in section {name!r}"
+                    moved[0] if moved else f"unknown key(s) {sorted(unknown)} in section {name!r}"
                 )
             new[name] = dataclasses.replace(current, **changes)
         return dataclasses.replace(self, **new)
@@ -89,6 +97,21 @@ class Parameters:
                 for g in dataclasses.fields(sec)
             }
         return out
+
+
+#: Keys that moved to another section: (old section, old key) → (new section, new key).
+MOVED_KEYS: dict[tuple[str, str], tuple[str, str]] = {
+    ("suspension", "actuator_time_constant_s"): ("actuator", "time_constant_s"),
+    ("suspension", "actuator_efficiency_motoring"): ("actuator", "efficiency_motoring"),
+    ("suspension", "actuator_efficiency_generating"): ("actuator", "efficiency_generating"),
+}
+
+
+def moved_key_message(section: str, key: str) -> str:
+    """One line saying where a moved key (:data:`MOVED_KEYS`) lives now."""
+    new_section, new_key = MOVED_KEYS[(section, key)]
+    return (f"{section}.{key} moved to [{new_section}] as {new_key} "
+            f"(write {new_section}.{new_key})")
 
 
 SECTION_TYPES: dict[str, type] = {f.name: f.default_factory for f in dataclasses.fields(Parameters)}  # type: ignore[misc]

@@ -10,7 +10,10 @@ from ._checks import check_positive, check_range
 
 @dataclass(frozen=True)
 class SuspensionParams:
-    """Full-car body, wheels, springs, dampers, tyres, geometry and actuators. SI units.
+    """Full-car body, wheels, springs, dampers, tyres and geometry. SI units.
+
+    The actuators (lag, limits, efficiencies) are :class:`~evride.params.ActuatorParams`
+    (section ``[actuator]``).
 
     Attributes
     ----------
@@ -34,10 +37,6 @@ class SuspensionParams:
         1.50 m (MODEL_FACTS §6, UNCONFIRMED typical value).
     active_spring_factor : float
         Spring multiplier in the active case (paper §3: 0.75).
-    actuator_time_constant_s : float
-        First-order lag from command to force (DESIGN §3: 10 ms).
-    actuator_efficiency_motoring, actuator_efficiency_generating : float
-        Electrical conversion (DESIGN §3: 0.85 / 0.85).
     tyre_liftoff : bool
         Model the tyre's lack of tensile force (paper Eq. 8).
     gravity_m_per_s2 : float
@@ -60,9 +59,6 @@ class SuspensionParams:
     track_front_m: float = 1.50
     track_rear_m: float = 1.50
     active_spring_factor: float = 0.75
-    actuator_time_constant_s: float = 0.010
-    actuator_efficiency_motoring: float = 0.85
-    actuator_efficiency_generating: float = 0.85
     tyre_liftoff: bool = True
     gravity_m_per_s2: float = 9.81
 
@@ -72,8 +68,7 @@ class SuspensionParams:
             "unsprung_mass_front_kg", "unsprung_mass_rear_kg", "tyre_stiffness_front_N_per_m",
             "tyre_stiffness_rear_N_per_m", "spring_front_N_per_m", "spring_rear_N_per_m",
             "damper_front_Ns_per_m", "damper_rear_Ns_per_m", "wheelbase_m",
-            "cg_to_front_axle_m", "track_front_m", "track_rear_m", "actuator_time_constant_s",
-            "gravity_m_per_s2",
+            "cg_to_front_axle_m", "track_front_m", "track_rear_m", "gravity_m_per_s2",
         )
         if not self.cg_to_front_axle_m < self.wheelbase_m:
             raise ParameterError(
@@ -81,8 +76,6 @@ class SuspensionParams:
                 f"wheelbase_m={self.wheelbase_m} m"
             )
         check_range(self, "active_spring_factor", 0.0, 2.0, lo_open=True)
-        check_range(self, "actuator_efficiency_motoring", 0.0, 1.0, lo_open=True)
-        check_range(self, "actuator_efficiency_generating", 0.0, 1.0)
 
     @property
     def cg_to_rear_axle_m(self) -> float:

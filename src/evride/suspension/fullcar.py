@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import SuspensionParams
+from ..params import ActuatorParams, SuspensionParams
 
 __all__ = ["CORNERS", "N_DOF", "N_STATE", "FullCarModel", "contact_of_mode", "n_contact_modes"]
 
@@ -110,16 +110,20 @@ class FullCarModel:
     active: bool
 
     @classmethod
-    def from_params(cls, susp: SuspensionParams, active: bool) -> FullCarModel:
+    def from_params(cls, susp: SuspensionParams, active: bool,
+                    actuator: ActuatorParams | None = None) -> FullCarModel:
         """Assemble the model from :class:`~evride.params.SuspensionParams`.
 
         Parameters
         ----------
         susp : SuspensionParams
-            Body, wheels, springs, dampers, tyres, geometry, actuator lag.
+            Body, wheels, springs, dampers, tyres, geometry.
         active : bool
             ``True``: springs × ``susp.active_spring_factor`` (paper §3: 0.75) and four
             actuators; ``False``: nominal springs and no actuator (``B_u`` = 0).
+        actuator : ActuatorParams, optional
+            The actuator lag ``time_constant_s`` (default ``ActuatorParams()``; pass
+            ``params.actuator``).
 
         Returns
         -------
@@ -128,6 +132,12 @@ class FullCarModel:
         if not isinstance(susp, SuspensionParams):
             raise ParameterError(
                 f"FullCarModel.from_params needs SuspensionParams, got {type(susp).__name__}"
+            )
+        if actuator is None:
+            actuator = ActuatorParams()
+        elif not isinstance(actuator, ActuatorParams):
+            raise ParameterError(
+                f"FullCarModel.from_params needs ActuatorParams, got {type(actuator).__name__}"
             )
         a = susp.cg_to_front_axle_m
         b = susp.cg_to_rear_axle_m
@@ -162,7 +172,7 @@ class FullCarModel:
             sprung_mass_kg=float(susp.sprung_mass_kg),
             pitch_inertia_kg_m2=float(susp.pitch_inertia_kg_m2),
             roll_inertia_kg_m2=float(susp.roll_inertia_kg_m2),
-            actuator_time_constant_s=float(susp.actuator_time_constant_s),
+            actuator_time_constant_s=float(actuator.time_constant_s),
             active=bool(active),
         )
 

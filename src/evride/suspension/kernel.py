@@ -17,12 +17,18 @@ Step k (t_k = k·dt), per candidate:
    f_i = F_i − k_i δ_i − c_i δ̇_i (F_i the *lagged* actuator force, so the accelerations contain
    its feedthrough), body accelerations z̈_s = Σf/m_s, θ̈ = Σx_i f_i/I_y, φ̈ = Σy_i f_i/I_x,
    corner accelerations, tyre extension z_u,i − z_r,i and the contact mode;
-2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max·S(d, Dd)) and the
-   value held over the step, extrapolated to mid-step: u_k + ½(u_k − u_k−1) (DESIGN §4);
+2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max,p·S(d, Dd) with
+   the candidate's own scales) and the value held over the step, extrapolated to mid-step:
+   u_k + ½(u_k − u_k−1) (DESIGN §4); then the actuator limits (docs/actuator.md), in this
+   order: |u| ≤ F_max (fuzzy: also its own output scale), |u − u_last| ≤ rate·dt relative to
+   the previous held value (when a rate is set), electric power drawn at the current rate
+   P_el(u, δ̇_k) ≤ P_max (when set; closed form per electrical model); the steps with a corner
+   at each limit are counted;
 3. metrics at t_k: actuator power P_a,i = F_i·δ̇_i (Eq. 13) split into consumption and
-   regeneration, electric power (P/η_m or P·η_g) into the current cycle interval, ISO filters
-   (direct form II transposed second-order sections), max |travel|, dynamic tyre load²,
-   airborne count;
+   regeneration, electric power (ideal: P/η_m or P·η_g; electromagnetic: P_dc = P + R·(F/k_F)²
+   through the converter, P_dc/η_c or P_dc·η_c, and the copper loss) into the current cycle
+   interval, ISO filters (direct form II transposed second-order sections), max |travel|,
+   dynamic tyre load², airborne count;
 4. exact update x_k+1 (:mod:`.discretize`): in contact mode 0 the symmetric and antisymmetric
    blocks with the road increment shared by the chunk; a candidate with a wheel in the air
    takes the dense matrices of its mode; the lag in closed form F_k+1 = e·F_k + (1 − e)·u;
@@ -51,13 +57,19 @@ from .fullcar import CORNERS
 __all__ = [
     "ACC_AIRBORNE",
     "ACC_AW2",
+    "ACC_COPPER",
     "ACC_E_CONSUMED",
     "ACC_E_ELECTRIC",
     "ACC_E_REGEN",
+    "ACC_FORCE_LIMIT",
+    "ACC_POWER_LIMIT",
+    "ACC_RATE_LIMIT",
     "ACC_TRAVEL",
     "ACC_TYRE2",
+    "ACT",
     "CORNER_ROWS",
     "N_ACC",
+    "N_ACT",
     "SIGNAL_NAMES",
     "ride_kernel",
 ]
@@ -70,7 +82,31 @@ ACC_E_REGEN = 8      # Σ_k Σ_i max(−P_a,i, 0)
 ACC_E_ELECTRIC = 9   # Σ_k Σ_i electric power (W, + drawn)
 ACC_AIRBORNE = 10    # steps with any wheel airborne
 ACC_TYRE2 = 11       # Σ_k Σ_i (dynamic tyre load)² (N²)
-N_ACC = 12
+ACC_FORCE_LIMIT = 12  # steps with any corner's held command at ±F_max
+ACC_RATE_LIMIT = 13   # steps with any corner's held command slew-limited
+ACC_POWER_LIMIT = 14  # steps with any corner's held command power-limited
+ACC_COPPER = 15      # Σ_k Σ_i R·(F_i/k_F)² (W; electromagnetic model, else 0)
+N_ACC = 16
+
+# Entries of the actuator array ``act`` (N_ACT,) handed to the kernel (ride._actuator_array).
+_A_FLIM = 0        # F_max (N; inf: none)
+_A_RATE = 1        # slew limit × dt (N per step; inf: none)
+_A_PLIM = 2        # electric power drawn per actuator (W; inf: none)
+_A_EM = 3          # 1.0: electromagnetic model, 0.0: ideal
+_A_INV_ETA_M = 4   # ideal: 1/η_m
+_A_ETA_G = 5       # ideal: η_g
+_A_INV_KF = 6      # electromagnetic: 1/k_F (A/N)
+_A_R = 7           # electromagnetic: R (Ω)
+_A_INV_ETA_C = 8   # electromagnetic: 1/η_c
+_A_ETA_BACK = 9    # electromagnetic: η_c with regeneration, 0 without
+_A_ETA_C = 10      # electromagnetic: η_c (power limit: P_dc ≤ η_c·P_max)
+N_ACT = 11
+#: Name → index of the entries of ``act``.
+ACT = {
+    "f_lim": _A_FLIM, "rate_step": _A_RATE, "p_lim": _A_PLIM, "em": _A_EM,
+    "inv_eta_m": _A_INV_ETA_M, "eta_g": _A_ETA_G, "inv_kf": _A_INV_KF, "r_ohm": _A_R,
+    "inv_eta_c": _A_INV_ETA_C, "eta_back": _A_ETA_BACK, "eta_c": _A_ETA_C,
+}
 
 # Rows of the per-corner property array handed to the kernel (shape (CORNER_ROWS, 4)).
 CORNER_ROWS = 7      # x, y, k_s, c_s, k_t, F0, Δ0
@@ -83,7 +119,7 @@ _BODY_SIGNALS = (
 _CORNER_SIGNALS = (
     "road_{c}_m", "z_wheel_{c}_m", "v_wheel_{c}_m_s", "z_corner_{c}_m", "v_corner_{c}_m_s",
     "a_corner_{c}_m_s2", "travel_{c}_m", "force_{c}_N", "command_{c}_N", "power_mech_{c}_W",
-    "tyre_force_{c}_N", "tyre_load_{c}_N",
+    "tyre_force_{c}_N", "tyre_load_{c}_N", "command_held_{c}_N", "power_electric_{c}_W",
 )
 _TOTAL_SIGNALS = ("power_actuator_mech_W", "power_actuator_electric_W", "airborne")
 #: Names of the recorded columns, in kernel order (speed is added by the caller).
@@ -176,31 +212,38 @@ def _command(kind, c_sky, c0, vb, u, pc):  # pragma: no cover
 # of twelve short ones (each loop start costs its alias checks and remainder). ``fz``
 # (FZ_ROWS, 4·P_chunk): rows 0-34 row 0 of candidate p's tables (breakpoints, m − 1, segment
 # starts and scales, see fuzzy.control_tables) repeated for its four corners, row 35 the
-# candidate's offset in the flattened tables. ``lk`` (6, 4·P_chunk): the two table offsets and
-# the four barycentric weights of each lookup.
+# candidate's offset in the flattened tables, rows 36-38 its scales 1/v_s, 1/a_s and −F_max
+# (per candidate, so that one call can mix scales). ``lk`` (6, 4·P_chunk): the two table
+# offsets and the four barycentric weights of each lookup.
 _FZ_STEPS = 10
 _FZ_CX = 17
 _FZ_CY = 29
 _FZ_BASE = 35
-FZ_ROWS = 36
+_FZ_INV_VS = 36
+_FZ_INV_AS = 37
+_FZ_NEG_FMAX = 38
+FZ_ROWS = 39
 
 
 @nb.njit(**_JIT)
-def _fuzzy_pack(surfaces, c0, fz, pc):  # pragma: no cover
-    """Once per chunk: row 0 of every candidate's tables, transposed into ``fz``."""
+def _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc):  # pragma: no cover
+    """Once per chunk: row 0 of every candidate's tables and its scales, into ``fz``."""
     stride = surfaces.shape[1] * surfaces.shape[2]
     for i in range(4):
         for p in range(pc):
             for r in range(_FZ_BASE):
                 fz[r, i * pc + p] = surfaces[c0 + p, 0, r]
             fz[_FZ_BASE, i * pc + p] = float((c0 + p) * stride)
+            fz[_FZ_INV_VS, i * pc + p] = inv_vs[c0 + p]
+            fz[_FZ_INV_AS, i * pc + p] = inv_as[c0 + p]
+            fz[_FZ_NEG_FMAX, i * pc + p] = -f_max[c0 + p]
 
 
 @nb.njit(**_JIT)
-def _fuzzy_axis(src, scale, fz, r0, rc, f, g, n):  # pragma: no cover
+def _fuzzy_axis(src, fz, rs, r0, rc, f, g, n):  # pragma: no cover
     """Node coordinate f and segment g of one input of the lookups (see _fuzzy_place)."""
     for c in range(n):
-        x = src[c] * scale
+        x = src[c] * fz[rs, c]
         x = 0.0 if x != x else x
         x = min(max(x, -1.0), 1.0)
         # Written out (an inner loop would be the one LLVM tries to vectorise).
@@ -220,7 +263,7 @@ def _fuzzy_axis(src, scale, fz, r0, rc, f, g, n):  # pragma: no cover
 
 
 @nb.njit(**_JIT)
-def _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, tw, lk, n):  # pragma: no cover
+def _fuzzy_place(vb, dd, fz, row_len, tw, lk, n):  # pragma: no cover
     """Stage 2a (fuzzy), part 1: cell, triangle and weights of the lookups, vectorised.
 
     ``vb``, ``dd``: flat (4·P_chunk,) views of the corner velocities and accelerations. The
@@ -237,8 +280,8 @@ def _fuzzy_place(vb, dd, inv_vs, inv_as, fz, row_len, tw, lk, n):  # pragma: no 
     ixa = tw[1]
     fya = tw[2]
     iya = tw[3]
-    _fuzzy_axis(vb, inv_vs, fz, 0, _FZ_CX, fxa, ixa, n)
-    _fuzzy_axis(dd, inv_as, fz, 5, _FZ_CY, fya, iya, n)
+    _fuzzy_axis(vb, fz, _FZ_INV_VS, 0, _FZ_CX, fxa, ixa, n)
+    _fuzzy_axis(dd, fz, _FZ_INV_AS, 5, _FZ_CY, fya, iya, n)
     for c in range(n):
         bad = (vb[c] != vb[c]) | (dd[c] != dd[c])
         fx = fxa[c]
@@ -281,40 +324,111 @@ def _fuzzy_gather(flat, m2, lk, num, den, n):  # pragma: no cover
 
 
 @nb.njit(error_model="numpy", **_JIT)
-def _fuzzy_divide(num, den, f_max, u, n):  # pragma: no cover
+def _fuzzy_divide(num, den, fz, u, n):  # pragma: no cover
     """Stage 2a (fuzzy), part 3: u_k = −F_max·N/D, vectorised division.
 
     IEEE division without Python's zero check (``error_model="numpy"``; D > 0 by
-    construction of the tables), so that the loop vectorises.
+    construction of the tables), so that the loop vectorises. F_max is the candidate's.
     """
-    nf = -f_max
     for c in range(n):
-        u[c] = nf * (num[c] / den[c])
+        u[c] = fz[_FZ_NEG_FMAX, c] * (num[c] / den[c])
 
 
 @nb.njit(**_JIT)
-def _hold(u, u_prev, um, extrapolate, clip, f_max, pc):  # pragma: no cover
-    """Stage 2b: the value held over the step, u_k + ½(u_k − u_k−1), optionally clipped."""
-    if extrapolate:
+def _hold(u, u_prev, um, extrapolate, clip, f_lim, alive, hit, acc, pc):  # pragma: no cover
+    """Stage 2b: the value held over the step, u_k + ½(u_k − u_k−1), clipped to ±clip_p.
+
+    ``clip_p`` is F_max for skyhook and min(F_max, fuzzy output scale) for fuzzy (the
+    continuous fuzzy command never leaves its own scale; neither may its average). Counts
+    the steps with a corner at the force limit F_max.
+    """
+    ex = 0.5 if extrapolate else 0.0
+    for p in range(pc):
+        hit[p] = 0.0
+    for i in range(4):
+        for p in range(pc):
+            c = clip[p]
+            w = u[i, p]
+            h = w + ex * (w - u_prev[i, p]) if extrapolate else w
+            v = min(max(h, -c), c)
+            um[i, p] = v
+            u_prev[i, p] = w
+            hit[p] = 1.0 if abs(v) >= f_lim else hit[p]
+    for p in range(pc):
+        acc[ACC_FORCE_LIMIT, p] += alive[p] * hit[p]
+
+
+@nb.njit(**_JIT)
+def _rate(um, um_last, step, alive, hit, acc, pc):  # pragma: no cover
+    """Stage 2d: |u_k − u_k−1| ≤ rate·dt relative to the previous held command.
+
+    A command within the limit is kept as it is (bit for bit); one beyond it becomes
+    u_k−1 ± rate·dt.
+    """
+    for p in range(pc):
+        hit[p] = 0.0
+    for i in range(4):
+        for p in range(pc):
+            last = um_last[i, p]
+            d = um[i, p] - last
+            over = abs(d) > step
+            lim = last + (step if d > 0.0 else -step)
+            um[i, p] = lim if over else um[i, p]
+            hit[p] = 1.0 if over else hit[p]
+    for p in range(pc):
+        acc[ACC_RATE_LIMIT, p] += alive[p] * hit[p]
+
+
+@nb.njit(error_model="numpy", **_JIT)
+def _power_limit(um, rv, act, alive, hit, acc, pc):  # pragma: no cover
+    """Stage 2e: electric power drawn at the current rate, P_el(u, δ̇_k) ≤ P_max.
+
+    Ideal model: P_el = u·δ̇/η_m when u·δ̇ > 0, so |u| ≤ P_max·η_m/|δ̇| on the motoring side
+    (generating is not limited). Electromagnetic model: P_el = P_dc/η_c with
+    P_dc = u·δ̇ + r·u², r = R/k_F², so P_dc ≤ A = η_c·P_max keeps u between the roots of
+    r·u² + δ̇·u − A (an interval around 0, in the cancellation-free form). A command outside
+    is moved to the nearer bound. The limit uses δ̇ at t_k; the lagged force meets it later,
+    at slightly different rates (docs/actuator.md).
+    """
+    p_lim = act[_A_PLIM]
+    for p in range(pc):
+        hit[p] = 0.0
+    if act[_A_EM] != 0.0:
+        r = act[_A_R] * (act[_A_INV_KF] * act[_A_INV_KF])
+        a4 = 4.0 * r * (act[_A_ETA_C] * p_lim)
+        a2 = 2.0 * (act[_A_ETA_C] * p_lim)
+        inv_2r = 0.5 / r
         for i in range(4):
             for p in range(pc):
-                um[i, p] = u[i, p] + 0.5 * (u[i, p] - u_prev[i, p])
-                u_prev[i, p] = u[i, p]
+                v = rv[i, p]
+                f = um[i, p]
+                sq = np.sqrt(v * v + a4)
+                pos = v >= 0.0
+                hi = a2 / (sq + v) if pos else (sq - v) * inv_2r
+                lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)
+                over = (f > hi) | (f < lo)
+                um[i, p] = (hi if f > hi else lo) if over else f
+                hit[p] = 1.0 if over else hit[p]
     else:
+        pe = p_lim / act[_A_INV_ETA_M]
         for i in range(4):
             for p in range(pc):
-                um[i, p] = u[i, p]
-                u_prev[i, p] = u[i, p]
-    if clip:
-        # The continuous fuzzy command never leaves [−F_max, F_max]; neither may its average.
-        for i in range(4):
-            for p in range(pc):
-                um[i, p] = min(max(um[i, p], -f_max), f_max)
+                v = rv[i, p]
+                f = um[i, p]
+                over = (f * v) * act[_A_INV_ETA_M] > p_lim
+                b = pe / abs(v)
+                um[i, p] = (b if f > 0.0 else -b) if over else f
+                hit[p] = 1.0 if over else hit[p]
+    for p in range(pc):
+        acc[ACC_POWER_LIMIT, p] += alive[p] * hit[p]
 
 
 @nb.njit(**_JIT)
 def _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc):  # pragma: no cover
-    """Stage 3a: actuator power P_a,i = F_i·δ̇_i (Eq. 13) into the energy accumulators."""
+    """Stage 3a: actuator power P_a,i = F_i·δ̇_i (Eq. 13) into the energy accumulators.
+
+    Ideal electrical model: P_el = P_a/η_m when P_a > 0, P_a·η_g otherwise.
+    """
     for i in range(4):
         for p in range(pc):
             w = alive[p]
@@ -324,6 +438,39 @@ def _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc):  # pragma: no cove
             pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
             acc[ACC_E_ELECTRIC, p] += pel
             seg_acc[p] += pel
+
+
+@nb.njit(**_JIT)
+def _power_em(F, rv, alive, acc, seg_acc, inv_kf, r_ohm, inv_eta_c, eta_back,
+              pc):  # pragma: no cover
+    """Stage 3a, electromagnetic model: P_dc = F·δ̇ + R·(F/k_F)², P_el = P_dc/η_c or
+    P_dc·η_c (``eta_back`` = 0 without regeneration), and the copper loss R·(F/k_F)².
+    """
+    for i in range(4):
+        for p in range(pc):
+            w = alive[p]
+            f = F[i, p]
+            pw = f * rv[i, p]
+            ia = f * inv_kf
+            cu = r_ohm * (ia * ia)
+            pdc = pw + cu
+            acc[ACC_E_CONSUMED, p] += w * max(pw, 0.0)
+            acc[ACC_E_REGEN, p] += w * max(-pw, 0.0)
+            acc[ACC_COPPER, p] += w * cu
+            pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)
+            acc[ACC_E_ELECTRIC, p] += pel
+            seg_acc[p] += pel
+
+
+@nb.njit(**_JIT)
+def _electric_power(F, v, act):  # pragma: no cover
+    """P_el of one actuator (W, + drawn), as _power / _power_em compute it."""
+    pw = F * v
+    if act[_A_EM] != 0.0:
+        ia = F * act[_A_INV_KF]
+        pdc = pw + act[_A_R] * (ia * ia)
+        return pdc * act[_A_INV_ETA_C] if pdc > 0.0 else pdc * act[_A_ETA_BACK]
+    return pw * act[_A_INV_ETA_M] if pw > 0.0 else pw * act[_A_ETA_G]
 
 
 @nb.njit(**_JIT)
@@ -480,7 +627,7 @@ def _check(xn, F, ok, pc):  # pragma: no cover
 
 
 @nb.njit(**_JIT)
-def _freeze(alive, xn, F, u_prev, wk, wp, wr, pc):  # pragma: no cover
+def _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc):  # pragma: no cover
     """Hold diverged candidates at rest: finite values that the masks then ignore."""
     for p in range(pc):
         if alive[p] == 0.0:
@@ -489,6 +636,7 @@ def _freeze(alive, xn, F, u_prev, wk, wp, wr, pc):  # pragma: no cover
             for i in range(4):
                 F[i, p] = 0.0
                 u_prev[i, p] = 0.0
+                um_last[i, p] = 0.0
             for s in range(wk.shape[0]):
                 wk[s, 0, p] = 0.0
                 wk[s, 1, p] = 0.0
@@ -506,7 +654,7 @@ def ride_kernel(
     phi_m, gu_m, gr0_m, gr1_m, gc_m, lag_decay,
     corner, body, sos_k, sos_e,
     kind, c_sky, surfaces, inv_vs, inv_as, f_max,
-    eta_m, eta_g, dt, extrapolate, liftoff,
+    act, dt, extrapolate, liftoff,
     chunk_bounds, rec_stride, rec,
     acc_out, pint_out, diverged_out, div_step_out,
 ):  # pragma: no cover - compiled; exercised through ride.py
@@ -541,10 +689,10 @@ def ride_kernel(
     c_sky : float64 (P,)
     surfaces : float64 (P, 37, 2·m·m)
         The fuzzy tables of :func:`evride.control.fuzzy.control_tables`.
-    inv_vs, inv_as, f_max : float
-        1/velocity scale, 1/acceleration scale, F_max.
-    eta_m, eta_g : float
-        Motoring and generating efficiency of the actuators.
+    inv_vs, inv_as, f_max : float64 (P,)
+        Fuzzy scales per candidate: 1/velocity scale, 1/acceleration scale, output scale.
+    act : float64 (N_ACT,)
+        The actuator: limits and electrical model (entries :data:`ACT`).
     dt : float
     extrapolate : bool
         Mid-step command extrapolation.
@@ -564,7 +712,13 @@ def ride_kernel(
     n_chunks = chunk_bounds.shape[0] - 1
     nk = sos_k.shape[0]
     ne = sos_e.shape[0]
-    inv_eta_m = 1.0 / eta_m
+    inv_eta_m = act[_A_INV_ETA_M]
+    eta_g = act[_A_ETA_G]
+    f_lim = act[_A_FLIM]
+    rate_step = act[_A_RATE]
+    rate_on = rate_step < np.inf
+    power_on = act[_A_PLIM] < np.inf
+    em = act[_A_EM] != 0.0
     lag_gain = 1.0 - lag_decay
     active = kind != PASSIVE
     fuzzy = kind == FUZZY
@@ -588,6 +742,11 @@ def ride_kernel(
         u = np.zeros((4, pc))
         u_prev = np.zeros((4, pc))
         um = np.zeros((4, pc))
+        um_last = np.zeros((4, pc))  # previous held command (slew limit)
+        hit = np.zeros(pc)
+        clip = np.empty(pc)
+        for p in range(pc):
+            clip[p] = min(f_max[c0 + p], f_lim) if fuzzy else f_lim
         vb = np.empty((4, pc))
         dd = np.empty((4, pc))
         rv = np.empty((4, pc))
@@ -619,7 +778,7 @@ def ride_kernel(
         u_f = u.reshape(n4)
         m2 = 0
         if fuzzy:
-            _fuzzy_pack(surfaces, c0, fz, pc)
+            _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc)
             m2 = 2 * (int(surfaces[c0, 0, _FZ_STEPS]) + 1)
         zk = np.zeros(4)
         zk1 = np.zeros(4)
@@ -646,21 +805,35 @@ def ride_kernel(
             # 2. command and held value
             if active:
                 if fuzzy:
-                    _fuzzy_place(vb_f, dd_f, inv_vs, inv_as, fz, row_len, tw, lk, n4)
+                    _fuzzy_place(vb_f, dd_f, fz, row_len, tw, lk, n4)
                     _fuzzy_gather(flat, m2, lk, fnum, fden, n4)
-                    _fuzzy_divide(fnum, fden, f_max, u_f, n4)
+                    _fuzzy_divide(fnum, fden, fz, u_f, n4)
                 else:
                     _command(kind, c_sky, c0, vb, u, pc)
-                _hold(u, u_prev, um, extrapolate and k > 0, kind == FUZZY, f_max, pc)
+                # held value, clipped to the force limit; then slew (relative to the last held
+                # value) and power limits
+                _hold(u, u_prev, um, extrapolate and k > 0, clip, f_lim, alive, hit, acc, pc)
+                if rate_on:
+                    _rate(um, um_last, rate_step, alive, hit, acc, pc)
+                if power_on:
+                    _power_limit(um, rv, act, alive, hit, acc, pc)
+                if rate_on:
+                    for i in range(4):
+                        for p in range(pc):
+                            um_last[i, p] = um[i, p]
                 # 3. metrics at t_k
-                _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc)
+                if em:
+                    _power_em(F, rv, alive, acc, seg_acc, act[_A_INV_KF], act[_A_R],
+                              act[_A_INV_ETA_C], act[_A_ETA_BACK], pc)
+                else:
+                    _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc)
             _sos_filter(sos_k, wk, ab, 0, aw, tmp, pc)
             _sos_filter(sos_e, wp, ab, 1, aw, tmp, pc)
             _sos_filter(sos_e, wr, ab, 2, aw, tmp, pc)
             _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc)
             if record and k % rec_stride == 0:
-                _record_row(rec[k // rec_stride], x, F, u, zk, tr, rv, vb, dd, ext, ab, aw,
-                            mode, corner, liftoff, eta_m, eta_g)
+                _record_row(rec[k // rec_stride], x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw,
+                            mode, corner, liftoff, act)
             # 4. exact update to x_k+1
             if sym_ok:
                 _road_increment(gr0_m, gr1_m, gc_m, zk, zk1, rinc)
@@ -681,7 +854,7 @@ def ride_kernel(
                         div_step_out[c0 + p] = k
                         n_dead += 1
             if n_dead > 0:
-                _freeze(alive, xn, F, u_prev, wk, wp, wr, pc)
+                _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc)
             x, xn = xn, x
 
         if n_steps > 0:
@@ -694,8 +867,8 @@ def ride_kernel(
 
 
 @nb.njit(**_JIT)
-def _record_row(row, x, F, u, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, liftoff,
-                eta_m, eta_g):  # pragma: no cover - compiled
+def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, liftoff,
+                act):  # pragma: no cover - compiled
     """Write candidate 0's signals at t_k into ``row`` (order of :data:`SIGNAL_NAMES`)."""
     row[0] = x[0, 0]
     row[1] = x[1, 0]
@@ -732,8 +905,11 @@ def _record_row(row, x, F, u, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, lif
         row[b + 9] = pw
         row[b + 10] = fd
         row[b + 11] = corner[5, i] + fd
+        pel = _electric_power(F[i, 0], rv[i, 0], act)
+        row[b + 12] = um[i, 0]
+        row[b + 13] = pel
         pm += pw
-        pe += pw / eta_m if pw > 0.0 else pw * eta_g
+        pe += pel
     row[_NT0] = pm
     row[_NT0 + 1] = pe
     row[_NT0 + 2] = 1.0 if mode[0] != 0 else 0.0

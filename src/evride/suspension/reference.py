@@ -111,12 +111,13 @@ class _Plant:
     k_t: np.ndarray
     static_tyre_load: np.ndarray
     tau: float
+    max_force: float
     wheelbase: float
     liftoff: bool
     actuated: bool
 
 
-def _plant(susp: SuspensionParams, actuated: bool) -> _Plant:
+def _plant(susp: SuspensionParams, actuated: bool, tau: float, max_force: float) -> _Plant:
     a, b, L = susp.cg_to_front_axle_m, susp.cg_to_rear_axle_m, susp.wheelbase_m
     g = susp.gravity_m_per_s2
     m_u = np.array([susp.unsprung_mass_front_kg] * 2 + [susp.unsprung_mass_rear_kg] * 2)
@@ -136,7 +137,8 @@ def _plant(susp: SuspensionParams, actuated: bool) -> _Plant:
         k_t=np.array([susp.tyre_stiffness_front_N_per_m] * 2
                      + [susp.tyre_stiffness_rear_N_per_m] * 2),
         static_tyre_load=body_share + m_u * g,
-        tau=susp.actuator_time_constant_s,
+        tau=tau,
+        max_force=max_force,
         wheelbase=L,
         liftoff=susp.tyre_liftoff,
         actuated=actuated,
@@ -174,9 +176,9 @@ class _Motion:
 
 
 def _fuzzy_command(controller: ControllerBatch, mode: str, breakpoints: np.ndarray | None):
-    vs = controller.velocity_scale_m_per_s
-    acs = controller.acceleration_scale_m_per_s2
-    fmax = controller.max_force_N
+    vs = float(controller.velocity_scale_m_per_s[0])
+    acs = float(controller.acceleration_scale_m_per_s2[0])
+    fmax = float(controller.max_force_N[0])
     if mode == "surface":
         from ..control.fuzzy import interpolate_surface
 
@@ -258,9 +260,9 @@ def _make_rhs(plant: _Plant, controller: ControllerBatch, motion: _Motion,
         if kind == PASSIVE:
             command = np.zeros(4)
         elif kind == SKYHOOK:
-            command = -c_sky * v_corner
+            command = np.clip(-c_sky * v_corner, -p.max_force, p.max_force)
         else:
-            command = fuzzy(v_corner, a_corner)
+            command = np.clip(fuzzy(v_corner, a_corner), -p.max_force, p.max_force)
         dforce = (command - force) / p.tau if p.actuated else np.zeros(4)
 
         deriv = np.concatenate([[vzs, vth, vph], vu, [a_zs, a_th, a_ph], a_u, dforce])
@@ -344,9 +346,12 @@ def simulate_reference(
     time; the kernel instead holds (or mid-step extrapolates) it over its 2 ms step. The corner
     acceleration Dd that the fuzzy controller reads is computed from the current state (which
     contains the lagged actuator force, not the new command), so there is no algebraic loop.
-    A road profile interpolated linearly has a slope discontinuity every Δx, and the ``"zero"``
-    stop handling makes the road input jump at stops; the adaptive step control of RK45
-    resolves both at the cost of many small steps, which is part of why this baseline is slow.
+    Of the actuator limits (:class:`~evride.params.ActuatorParams`) only the force limit
+    ``max_force_N`` is applied (to the command); the slew-rate and power limits and the
+    electrical model are the kernel's alone. A road profile interpolated linearly has a slope
+    discontinuity every Δx, and the ``"zero"`` stop handling makes the road input jump at
+    stops; the adaptive step control of RK45 resolves both at the cost of many small steps,
+    which is part of why this baseline is slow.
     """
     if controller.size != 1:
         raise ParameterError(f"simulate_reference takes one controller; got a batch of "
@@ -357,7 +362,8 @@ def simulate_reference(
     if t_end > motion.duration + 1e-9:
         raise ParameterError(f"t_end={t_end} s is beyond the cycle end {motion.duration} s")
     susp = params.suspension
-    plant = _plant(susp, actuated=controller.kind != PASSIVE)
+    plant = _plant(susp, actuated=controller.kind != PASSIVE,
+                   tau=params.actuator.time_constant_s, max_force=params.actuator.max_force_N)
     rhs_full = _make_rhs(plant, controller, motion, road_profile, params.road.stop_handling,
                          params.road.stop_speed_threshold_m_per_s, fuzzy_mode,
                          fuzzy_breakpoints)

@@ -37,13 +37,19 @@ from .fullcar import FullCarModel
 from .kernel import (
     ACC_AIRBORNE,
     ACC_AW2,
+    ACC_COPPER,
     ACC_E_CONSUMED,
     ACC_E_ELECTRIC,
     ACC_E_REGEN,
+    ACC_FORCE_LIMIT,
+    ACC_POWER_LIMIT,
+    ACC_RATE_LIMIT,
     ACC_TRAVEL,
     ACC_TYRE2,
+    ACT,
     CORNER_ROWS,
     N_ACC,
+    N_ACT,
     SIGNAL_NAMES,
     ride_kernel,
 )
@@ -65,7 +71,8 @@ METRIC_KEYS = (
     "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm", "avg_power_consumed_w",
     "avg_power_regenerated_w", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",
     "airborne_fraction", "tyre_load_rms_N", "actuator_energy_mech_J",
-    "actuator_energy_electric_J", "diverged",
+    "actuator_energy_electric_J", "actuator_copper_loss_J", "force_limit_fraction",
+    "rate_limit_fraction", "power_limit_fraction", "diverged",
 )
 
 
@@ -158,8 +165,16 @@ class RideMetrics:
         Time averages of Σ_i max(P_a,i, 0) and Σ_i max(−P_a,i, 0), P_a,i = F_i(ż_s,i − ż_u,i)
         (Eq. 13, mechanical, both ≥ 0).
     actuator_energy_mech_J, actuator_energy_electric_J : numpy.ndarray
-        Net mechanical energy Σ P_a dt and electric energy (P/η_m when P > 0, P·η_g when
-        P < 0, per actuator), + drawn.
+        Net mechanical energy Σ P_a dt and electric energy, + drawn from the battery, per the
+        actuator's ``electrical_model``: ideal P/η_m when P > 0, P·η_g when P < 0;
+        electromagnetic P_dc/η_c when P_dc = P + R·(F/k_F)² > 0, P_dc·η_c when P_dc < 0 with
+        regeneration (else 0), per actuator.
+    actuator_copper_loss_J : numpy.ndarray
+        Σ_k Σ_i R·(F_i/k_F)²·dt, the winding loss of the electromagnetic model (0 for ideal).
+    force_limit_fraction, rate_limit_fraction, power_limit_fraction : numpy.ndarray
+        Fraction of the steps in which at least one corner's held command sat at the force
+        limit ±``actuator.max_force_N`` (after the clip, before the slew and power limits,
+        which may move it off), was slew-limited, or was power-limited.
     airborne_fraction : numpy.ndarray
         Fraction of steps with at least one wheel off the ground (with
         ``tyre_liftoff`` off: with at least one tyre in tension).
@@ -183,6 +198,10 @@ class RideMetrics:
     avg_power_regenerated_w: np.ndarray
     actuator_energy_mech_J: np.ndarray
     actuator_energy_electric_J: np.ndarray
+    actuator_copper_loss_J: np.ndarray
+    force_limit_fraction: np.ndarray
+    rate_limit_fraction: np.ndarray
+    power_limit_fraction: np.ndarray
     airborne_fraction: np.ndarray
     tyre_load_rms_N: np.ndarray
     diverged: np.ndarray
@@ -221,7 +240,10 @@ class RideSeries:
     signals : dict of str to numpy.ndarray
         Unit-suffixed signals (``z_body_m``, ``a_body_z_m_s2``, ``aw_body_z_m_s2``,
         ``travel_FL_m``, ``force_FL_N``, ``tyre_force_FL_N`` (dynamic, + up on the wheel),
-        ``tyre_load_FL_N`` (total, ≥ 0 with lift-off), ``power_actuator_electric_W``,
+        ``tyre_load_FL_N`` (total, ≥ 0 with lift-off), ``command_FL_N`` (the controller's
+        command u_k), ``command_held_FL_N`` (the value held over the step after the
+        mid-step extrapolation and the actuator limits, which the lag follows),
+        ``power_electric_FL_W`` (per actuator, + drawn), ``power_actuator_electric_W``,
         ``speed_m_per_s``, …), sampled every ``output_dt_s``.
     metrics : RideMetrics
         Streaming metrics of the run (size 1), over every step, not only the recorded ones.
@@ -245,7 +267,7 @@ class RideSeries:
 
 def _plant_arrays(params: Parameters, active: bool, z0: np.ndarray) -> _PlantArrays:
     susp = params.suspension
-    model = FullCarModel.from_params(susp, active)
+    model = FullCarModel.from_params(susp, active, params.actuator)
     mats = kernel_matrices(discretize(model, params.simulation.dt_s, liftoff=susp.tyre_liftoff))
     corner = np.ascontiguousarray(np.stack([
         model.corner_x_m, model.corner_y_m, model.spring_N_per_m, model.damper_Ns_per_m,
@@ -276,7 +298,9 @@ def prepare_ride(
     cycle : DriveCycle
         Drive cycle (its intervals define the actuator-power hand-over to the battery).
     params : Parameters
-        ``road`` (ISO class, stop handling), ``suspension``, ``simulation.dt_s``.
+        ``road`` (ISO class, stop handling), ``suspension``, ``actuator``,
+        ``simulation.dt_s``. The actuator's lag is built into the setup's matrices; its
+        limits and electrical model are read from ``setup.params.actuator`` at every run.
     seed : int, optional
         Seed of ``numpy.random.default_rng`` for the ISO 8608 road (ignored when ``profile``
         or ``wheel_inputs`` is given).
@@ -398,14 +422,15 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
     susp = setup.params.suspension
     if kind == FUZZY:
         surfaces = batch.surfaces
-        inv_vs = 1.0 / float(batch.velocity_scale_m_per_s)
-        inv_as = 1.0 / float(batch.acceleration_scale_m_per_s2)
-        f_max = float(batch.max_force_N)
         for name, val in (("velocity_scale_m_per_s", batch.velocity_scale_m_per_s),
                           ("acceleration_scale_m_per_s2", batch.acceleration_scale_m_per_s2),
                           ("max_force_N", batch.max_force_N)):
-            if not (math.isfinite(val) and val > 0):
-                raise ParameterError(f"fuzzy ControllerBatch.{name}={val!r} must be > 0")
+            if not (np.all(np.isfinite(val)) and np.all(val > 0)):
+                raise ParameterError(
+                    f"fuzzy ControllerBatch.{name}={val.tolist()!r} must be finite and > 0")
+        inv_vs = np.ascontiguousarray(1.0 / batch.velocity_scale_m_per_s)
+        inv_as = np.ascontiguousarray(1.0 / batch.acceleration_scale_m_per_s2)
+        f_max = np.ascontiguousarray(batch.max_force_N, dtype=np.float64)
         if not np.all(np.isfinite(surfaces)):
             raise ParameterError("fuzzy ControllerBatch surfaces must be finite")
         if surfaces.shape[1] != 37 or surfaces.shape[2] < 50:
@@ -415,8 +440,8 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
             )
     else:
         surfaces = np.zeros((P, 1, 1))
-        inv_vs = inv_as = 1.0
-        f_max = 0.0
+        inv_vs = inv_as = np.ones(P)
+        f_max = np.zeros(P)
     c_sky = np.ascontiguousarray(batch.skyhook_damping_Ns_per_m, dtype=np.float64)
     if kind == SKYHOOK and not (np.all(np.isfinite(c_sky)) and np.all(c_sky >= 0)):
         raise ParameterError(f"skyhook damping {c_sky.tolist()} N·s/m must be finite and >= 0")
@@ -435,13 +460,36 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         float(mats.lag_decay),
         plant.corner, plant.body, setup.sos_wk, setup.sos_we,
         kind, c_sky, np.ascontiguousarray(surfaces, dtype=np.float64), inv_vs, inv_as, f_max,
-        float(susp.actuator_efficiency_motoring), float(susp.actuator_efficiency_generating),
-        float(setup.dt_s), bool(setup.params.simulation.command_midstep_extrapolation),
+        _actuator_array(setup), float(setup.dt_s),
+        bool(setup.params.simulation.command_midstep_extrapolation),
         bool(susp.tyre_liftoff),
         _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,
         acc, pint, div, div_step,
     )
     return _metrics(setup, acc, pint, div.astype(bool), div_step), rec
+
+
+def _actuator_array(setup: RideSetup) -> np.ndarray:
+    """The kernel's actuator array (entries :data:`.kernel.ACT`) from ``params.actuator``."""
+    a = setup.params.actuator
+    em = a.electromagnetic
+    vals = {
+        "f_lim": a.max_force_N,
+        "rate_step": a.max_force_rate_N_per_s * setup.dt_s,
+        "p_lim": a.max_electric_power_W,
+        "em": 1.0 if em else 0.0,
+        "inv_eta_m": 1.0 / a.efficiency_motoring,
+        "eta_g": a.efficiency_generating,
+        "inv_kf": 1.0 / a.force_constant_N_per_A,
+        "r_ohm": a.winding_resistance_ohm,
+        "inv_eta_c": 1.0 / a.converter_efficiency,
+        "eta_back": a.converter_efficiency if a.regeneration else 0.0,
+        "eta_c": a.converter_efficiency,
+    }
+    out = np.empty(N_ACT)
+    for name, index in ACT.items():
+        out[index] = float(vals[name])
+    return out
 
 
 def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.ndarray,
@@ -463,6 +511,10 @@ def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.n
         "avg_power_regenerated_w": acc[:, ACC_E_REGEN] / n,
         "actuator_energy_mech_J": (acc[:, ACC_E_CONSUMED] - acc[:, ACC_E_REGEN]) * dt,
         "actuator_energy_electric_J": acc[:, ACC_E_ELECTRIC] * dt,
+        "actuator_copper_loss_J": acc[:, ACC_COPPER] * dt,
+        "force_limit_fraction": acc[:, ACC_FORCE_LIMIT] / n,
+        "rate_limit_fraction": acc[:, ACC_RATE_LIMIT] / n,
+        "power_limit_fraction": acc[:, ACC_POWER_LIMIT] / n,
         "airborne_fraction": acc[:, ACC_AIRBORNE] / n,
         "tyre_load_rms_N": np.sqrt(acc[:, ACC_TYRE2] / (4 * n)),
     }

@@ -442,12 +442,25 @@ def full_car_linear_model(susp: SuspensionParams, *, active: bool = False) -> Li
     return LinearFullCar(M, C, K, B_u, B_r, S, T, x, y)
 
 
+def _tau(actuator_time_constant_s: float | None) -> float:
+    """The actuator lag τ (s): the given value, or the default of ActuatorParams."""
+    if actuator_time_constant_s is None:
+        from ..params import ActuatorParams
+
+        return ActuatorParams().time_constant_s
+    tau = float(actuator_time_constant_s)
+    if not (np.isfinite(tau) and tau > 0):
+        raise ParameterError(f"actuator_time_constant_s={actuator_time_constant_s!r} must be > 0")
+    return tau
+
+
 def full_car_frequency_response(
     susp: SuspensionParams,
     f_Hz: npt.ArrayLike,
     *,
     controller: str = "passive",
     skyhook_damping_Ns_per_m: float = 0.0,
+    actuator_time_constant_s: float | None = None,
 ) -> dict[str, np.ndarray]:
     """Responses of the linear full car to the four road displacements.
 
@@ -462,6 +475,10 @@ def full_car_frequency_response(
         F_i = −c_sh·ż_s,i through the first-order actuator lag τ (F = −c_sh·jω·Z_s,i/(1 + jωτ)).
     skyhook_damping_Ns_per_m : float
         c_sh for ``"skyhook"``.
+    actuator_time_constant_s : float, optional
+        τ of the actuator lag (default ``ActuatorParams().time_constant_s``; pass
+        ``params.actuator.time_constant_s``). The theory is linear: the actuator's force,
+        slew and power limits are not modelled.
 
     Returns
     -------
@@ -479,7 +496,8 @@ def full_car_frequency_response(
     Z = (s[:, None, None] ** 2 * model.M + s[:, None, None] * model.C + model.K).astype(complex)
     if controller == "skyhook":
         # Force on the generalised coordinates: B_u·F with F = G(s)·S·q, G = −c_sh s/(1 + τ s).
-        g = -skyhook_damping_Ns_per_m * s / (1.0 + susp.actuator_time_constant_s * s)
+        tau = _tau(actuator_time_constant_s)
+        g = -skyhook_damping_Ns_per_m * s / (1.0 + tau * s)
         Z = Z - g[:, None, None] * (model.B_u @ model.S)[None]
     else:
         g = np.zeros_like(s)
@@ -507,6 +525,7 @@ def full_car_stationary_rms(
     n_max_cycles_per_m: float,
     controller: str = "passive",
     skyhook_damping_Ns_per_m: float = 0.0,
+    actuator_time_constant_s: float | None = None,
     waviness: float = 2.0,
     n0_cycles_per_m: float = ISO8608_N0_CYCLES_PER_M,
     interpolation_spacing_m: float = 0.0,
@@ -535,6 +554,8 @@ def full_car_stationary_rms(
         See :func:`full_car_frequency_response`.
     skyhook_damping_Ns_per_m : float
         c_sh for ``"skyhook"``.
+    actuator_time_constant_s : float, optional
+        See :func:`full_car_frequency_response`.
     waviness : float
         ISO 8608 exponent w.
     n0_cycles_per_m : float
@@ -555,7 +576,8 @@ def full_car_stationary_rms(
 
     def responses(f: np.ndarray) -> dict[str, np.ndarray]:
         h = full_car_frequency_response(susp, f, controller=controller,
-                                        skyhook_damping_Ns_per_m=skyhook_damping_Ns_per_m)
+                                        skyhook_damping_Ns_per_m=skyhook_damping_Ns_per_m,
+                                        actuator_time_constant_s=actuator_time_constant_s)
         lag = np.exp(-2j * np.pi * f * delay_s)
         out = {}
         for name, val in h.items():
@@ -577,6 +599,7 @@ def full_car_periodic_rms(
     *,
     controller: str = "passive",
     skyhook_damping_Ns_per_m: float = 0.0,
+    actuator_time_constant_s: float | None = None,
 ) -> RmsPrediction:
     """Exact steady-state RMS of the linear full car on one *realised* periodic road.
 
@@ -603,6 +626,8 @@ def full_car_periodic_rms(
         See :func:`full_car_frequency_response`.
     skyhook_damping_Ns_per_m : float
         c_sh for ``"skyhook"``.
+    actuator_time_constant_s : float, optional
+        See :func:`full_car_frequency_response`.
 
     Returns
     -------
@@ -629,12 +654,13 @@ def full_car_periodic_rms(
     weight = np.full(zl.size, 2.0)
     if m % 2 == 0:
         weight[-1] = 1.0
+    tau = _tau(actuator_time_constant_s)
     base = _periodic_responses(susp, m, float(spacing_m), float(speed_m_per_s), controller,
-                               float(skyhook_damping_Ns_per_m), 1)
+                               float(skyhook_damping_Ns_per_m), tau, 1)
     # First images of the interpolated sample sequence, at 1/Δx ± n_k (same DFT amplitudes).
     # Only an error estimate: every 16th harmonic, scaled by 16, is plenty for its size.
     images = [_periodic_responses(susp, m, float(spacing_m), float(speed_m_per_s), controller,
-                                  float(skyhook_damping_Ns_per_m), sign * 16)
+                                  float(skyhook_damping_Ns_per_m), tau, sign * 16)
               for sign in (-1, 1)]
     sub = slice(0, None, 16)
     rms, err = {}, {}
@@ -650,7 +676,7 @@ def full_car_periodic_rms(
 
 @lru_cache(maxsize=3)
 def _periodic_responses(susp: SuspensionParams, m: int, spacing: float, v: float,
-                        controller: str, c_sh: float, image: int
+                        controller: str, c_sh: float, tau: float, image: int
                         ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     # Track responses (left, right) at the harmonics k = 1 … M/2 of a period of M samples,
     # times the linear-interpolation transfer sinc²(n·Δx). image = 1: the harmonics themselves;
@@ -661,7 +687,8 @@ def _periodic_responses(susp: SuspensionParams, m: int, spacing: float, v: float
         n_k = 1.0 / spacing + np.sign(image) * n_k[:: abs(image)]
     f = v * n_k
     h = full_car_frequency_response(susp, f, controller=controller,
-                                    skyhook_damping_Ns_per_m=c_sh)
+                                    skyhook_damping_Ns_per_m=c_sh,
+                                    actuator_time_constant_s=tau)
     lag = np.exp(-2j * np.pi * f * susp.wheelbase_m / v)
     interp = np.sinc(n_k * spacing) ** 2
     return {name: ((val[:, 0] + val[:, 2] * lag) * interp, (val[:, 1] + val[:, 3] * lag) * interp)
