@@ -59,9 +59,6 @@ def test_bound_scales_with_ramp_distance(d_ramp):
     assert np.max(np.abs(np.diff(ramp.z_m, axis=0))) <= bound * (1.0 + 1e-12)
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "suspension/ride.py prepare_ride calls road.wheel_inputs without "
-    "stop_ramp_distance_m, so the simulation always uses the 5 m default"))
 def test_simulation_setup_uses_the_configured_ramp_distance():
     from evride.suspension.ride import prepare_ride
 

@@ -337,7 +337,8 @@ def prepare_ride(
         else:
             seed = None
         wheel_inputs = _road.wheel_inputs(cycle, profile, dt, susp.wheelbase_m,
-                                          rp.stop_handling, rp.stop_speed_threshold_m_per_s)
+                                          rp.stop_handling, rp.stop_speed_threshold_m_per_s,
+                                          stop_ramp_distance_m=rp.stop_ramp_distance_m)
     else:
         seed = None
     t, v, z = _check_wheel_inputs(wheel_inputs, dt, cycle)
