@@ -1,4 +1,5 @@
-"""``evride report DIR``: redraw Table 5 and the figures of a results folder (no simulation)."""
+"""``evride report DIR``: redraw the tables and figures of any evride output folder and write
+one self-contained ``report.html`` (no simulation)."""
 
 from __future__ import annotations
 
@@ -11,21 +12,29 @@ from pathlib import Path
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``report`` sub-command."""
     p = sub.add_parser(
-        "report", help="rebuild table5.* and the figures of an 'evride reproduce' folder",
-        description="Rebuild table5.csv, table5.md and figures/*.png of a results folder from its "
-        "summary.json, GA histories and time series, without simulating.")
-    p.add_argument("dir", metavar="DIR", type=Path, help="the --out folder of evride reproduce")
-    p.add_argument("--no-figures", action="store_true", help="rebuild the tables only")
+        "report", help="rebuild the tables, figures and report.html of an evride output folder",
+        description="Rebuild the tables and figures of an evride output folder from its saved "
+        "files, without simulating, and write one self-contained report.html (every table and "
+        "figure embedded) beside them. The kind of folder is told from its files: 'evride "
+        "reproduce' (summary.json: table5.csv, table5.md, figures/*.png), 'evride optimize "
+        "--out' (result.json: convergence and membership-function figures, metrics), 'evride "
+        "sweep' (results.csv: its table and plot) or 'evride simulate --out' "
+        "(*_summary.json and *_ride.csv: time plots, one axis per unit).")
+    p.add_argument("dir", metavar="DIR", type=Path,
+                   help="the --out folder of evride reproduce, optimize, sweep or simulate")
+    p.add_argument("--no-figures", action="store_true",
+                   help="do not redraw the figures (report.html embeds those already there)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Rebuild the outputs; print the list of files written."""
-    from ..report import write_report
+    from ..report_html import write_folder_report
 
     t0 = time.perf_counter()
-    files = write_report(args.dir, figures=not args.no_figures)
+    kind, files = write_folder_report(args.dir, figures=not args.no_figures)
     for f in files:
         sys.stdout.write(f"{args.dir / f}\n")
-    sys.stdout.write(f"{len(files)} files rebuilt in {time.perf_counter() - t0:.1f} s\n")
+    sys.stdout.write(f"{len(files)} files rebuilt ({kind} folder) in "
+                     f"{time.perf_counter() - t0:.1f} s\n")
     return 0

@@ -1,0 +1,156 @@
+"""evride.report_html: kind detection, the HTML pieces, and reports of synthetic folders."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from evride import report, report_html
+from evride.cli import main
+from evride.control import fuzzy
+from evride.errors import DataError
+
+
+def _study_summary() -> dict:
+    m = {"ride_index_m_s2": 0.4, "max_travel_front_mm": 20.0, "max_travel_rear_mm": 18.0,
+         "q_loss_pct": 0.011, "avg_power_consumed_w": 100.0, "avg_power_regenerated_w": 80.0,
+         "net_battery_energy_kwh": 1.2, "wh_per_km": 100.0, "soc_end": 0.85, "soc_init": 0.9,
+         "km_to_80pct_capacity": 123456.0}
+    runs = {k: {"metrics": {**m, "ride_index_m_s2": 0.4 * s}, "objective": {"J": 4.0 * s}}
+            for k, s in (("passive", 1.5), ("skyhook", 1.2), ("non_op", 1.0), ("op", 0.9))}
+    res = {"udds": {"cycle": {"duration_s": 1000.0, "distance_km": 10.0}, "runs": runs,
+                    "ga": {"best_J": 3.6, "mean_J": 3.65, "n_generations": 3, "n_evals": 30}}}
+    return {"format": report.SUMMARY_FORMAT, "format_version": report.SUMMARY_FORMAT_VERSION,
+            "evride_version": "0", "versions": {"evride": "0", "numpy": "x"}, "seed": 1,
+            "quick": True, "cycles": ["udds"],
+            "settings": {"ga": {"population": 10, "generations": 3},
+                         "params": {"road": {"iso_class": "A"}}},
+            "results": res,
+            "robustness": {"rule": "cross-cycle", "rows": [{"train": "udds", "test": "nedc",
+                                                           "J": 4.1, "verdict": "robust"}]}}
+
+
+def _optimization(d):
+    g = fuzzy.default_genes()
+    d.mkdir()
+    lo, hi = fuzzy.gene_bounds()
+    m = {"ride_index_m_s2": 0.05, "q_loss_pct": 0.3}
+    (d / "result.json").write_text(json.dumps({
+        "format": "evride-optimization-result", "version": 1, "best_J": 4.1,
+        "best_genes": (g + 0.01).tolist(), "best_metrics": m, "reference_metrics": m,
+        "best_terms": {"J": 4.1}, "reference_terms": {"J": 4.2}, "seed": 1,
+        "stop_reason": "generations", "final_population_J": [4.1, 4.3, 4.5],
+        "history": [{"generation": i, "best_J": 4.2 - 0.05 * i, "mean_J": 4.6 - 0.1 * i}
+                    for i in (1, 2)],
+        "settings": {"cycle": "udds", "default_genes": g.tolist(), "gene_lower": lo.tolist(),
+                     "gene_upper": hi.tolist(), "evride_version": "0"}}))
+    return d
+
+
+def _simulation(d):
+    d.mkdir()
+    t = np.arange(0.0, 5.0, 0.01)
+    pd.DataFrame({"time_s": t, "a_body_z_m_s2": np.sin(t), "a_pitch_rad_s2": np.cos(t),
+                  "travel_FL_m": 0.01 * t, "force_FL_N": 10 * t, "airborne": 0 * t}
+                 ).to_csv(d / "udds_fuzzy_ride.csv", index=False)
+    (d / "udds_fuzzy_summary.json").write_text(json.dumps(
+        {"cycle": "udds", "controller": "fuzzy", "metrics": {"ride_index_m_s2": 0.05},
+         "parameters": {"road": {"iso_class": "A"}}}))
+    return d
+
+
+def _sweep(d):
+    (d / "points").mkdir(parents=True)
+    pd.DataFrame({"point": [0, 1], "cycle": ["udds", "udds"], "controller": ["a", "b"],
+                  "ride_index_m_s2": [0.1, 0.2]}).to_csv(d / "results.csv", index=False)
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 2))
+    fig.subplots().plot([0, 1])
+    fig.savefig(d / "sweep_ride_index_m_s2.png")
+    return d
+
+
+def test_detect_kind_of_each_folder(tmp_path):
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "summary.json").write_text(json.dumps(_study_summary()))
+    assert report_html.detect_kind(tmp_path / "r") == "reproduce"
+    assert report_html.detect_kind(_optimization(tmp_path / "o")) == "optimize"
+    assert report_html.detect_kind(_simulation(tmp_path / "s")) == "simulate"
+    assert report_html.detect_kind(_sweep(tmp_path / "w")) == "sweep"
+
+
+@pytest.mark.parametrize(("setup", "match"), [
+    (lambda d: None, "is not an evride output folder.*reproduce.*optimize.*sweep.*simulate"),
+    (lambda d: (d / "summary.json").write_text("{oops"), "not valid JSON"),
+    (lambda d: (d / "summary.json").write_text('{"format": "x"}'), "not an evride study"),
+    (lambda d: (d / "x_summary.json").write_text("{}"), "is not an evride output folder"),
+])
+def test_not_an_output_folder_is_one_line_exit_2(tmp_path, capsys, setup, match):
+    setup(tmp_path)
+    with pytest.raises(DataError, match=match):
+        report_html.detect_kind(tmp_path)
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(tmp_path) in err[0]
+    assert not (tmp_path / "report.html").exists()
+
+
+def test_signal_units():
+    u = report_html.signal_unit
+    assert [u("a_body_z_m_s2"), u("a_roll_rad_s2"), u("v_body_z_m_s"), u("pitch_rate_rad_s"),
+            u("speed_m_per_s"), u("travel_FL_m"), u("force_FL_N"), u("power_W"),
+            u("airborne")] == ["m/s²", "rad/s²", "m/s", "rad/s", "m/s", "m", "N", "W", None]
+
+
+def test_markdown_to_html_tables_lists_and_escaping():
+    md = "# T <x>\n\nsome **bold** `k`\n\n| a | b |\n|---|---:|\n| 1 | 2 |\n\n- one\n- two\n"
+    h = report_html.markdown_to_html(md)
+    assert '<h2 id="t-x">T &lt;x&gt;</h2>' in h
+    assert "<strong>bold</strong>" in h and "<code>k</code>" in h
+    assert '<td>1</td><td class="num">2</td>' in h
+    assert "<ul><li>one</li><li>two</li></ul>" in h
+
+
+def test_reproduce_report_keeps_unknown_sections_and_new_metrics(tmp_path):
+    (tmp_path / "summary.json").write_text(json.dumps(_study_summary()))
+    kind, files = report_html.write_folder_report(tmp_path, figures=False)
+    assert kind == "reproduce"
+    assert [f.name for f in files] == ["table5.csv", "table5.md", "report.html"]
+    h = (tmp_path / "report.html").read_text()
+    assert "Section &#x27;robustness&#x27; of summary.json" in h and "cross-cycle" in h
+    assert "km_to_80pct_capacity" in h and "123456" in h
+    assert "Verdicts" in h and "0.03709" in h  # the paper's Table 5 beside ours
+    assert "iso_class" in h and "numpy" in h
+
+
+def test_optimize_report_draws_two_figures(tmp_path):
+    d = _optimization(tmp_path / "o")
+    kind, files = report_html.write_folder_report(d)
+    assert kind == "optimize"
+    assert {f.as_posix() for f in files} == {"figures/ga_convergence.png",
+                                             "figures/mfs_optimised.png", "report.html"}
+    h = (d / "report.html").read_text()
+    assert h.count('<img src="data:image/png;base64,') == 2
+    assert "g14" in h and "-2.38095 %" in h  # J 4.2 → 4.1
+
+
+def test_simulate_report_one_axis_per_unit(tmp_path):
+    d = _simulation(tmp_path / "s")
+    df = pd.read_csv(d / "udds_fuzzy_ride.csv")
+    fig = report_html._time_figure(df, "t")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["m/s²", "rad/s²", "m", "N"]
+    kind, files = report_html.write_folder_report(d)
+    assert kind == "simulate" and files[-1].name == "report.html"
+    assert (d / "figures" / "udds_fuzzy_time_series.png").is_file()
+    assert "ride_index_m_s2" in (d / "report.html").read_text()
+
+
+def test_sweep_report_embeds_its_plot_and_table(tmp_path):
+    d = _sweep(tmp_path / "w")
+    assert report_html.write_folder_report(d)[0] == "sweep"
+    h = (d / "report.html").read_text()
+    assert h.count("<img ") == 1 and "ride_index_m_s2" in h and "<td>b</td>" in h
