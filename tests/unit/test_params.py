@@ -89,3 +89,24 @@ def test_parameters_are_frozen():
     p = Parameters()
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.vehicle.mass_kg = 1.0  # type: ignore[misc]
+
+
+def test_physical_set_differs_from_paper_only_where_documented():
+    paper, phys = get_parameter_set("paper"), get_parameter_set("physical")
+    assert phys.road.stop_handling == "ramp"
+    assert phys.actuator.electrical_model == "electromagnetic"
+    a, b = paper.to_dict(), phys.to_dict()
+    changed = {(s, k) for s in a for k in a[s] if a[s][k] != b[s][k]}
+    # The thermal model may be switched on here too once it exists; nothing else moves.
+    assert changed - {("thermal", "enabled")} == {
+        ("road", "stop_handling"), ("actuator", "electrical_model")}
+
+
+def test_physical_set_loads_from_toml_base(tmp_path):
+    from evride.config import load_config
+
+    f = tmp_path / "phys.toml"
+    f.write_text('base = "physical"\n[road]\niso_class = "C"\n')
+    p = load_config(f)
+    assert p.road.iso_class == "C" and p.road.stop_handling == "ramp"
+    assert p.actuator.electrical_model == "electromagnetic"

@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import ParameterError
 from .actuator import ELECTRICAL_MODELS, ActuatorParams
-from .battery import AgingParams, BatteryParams
+from .battery import AgingParams, BatteryParams, ThermalParams
 from .control import ControlParams
 from .motor import MotorParams
 from .optimize import ObjectiveParams, OptimizerParams
@@ -38,6 +38,7 @@ __all__ = [
     "RoadParams",
     "SimulationParams",
     "SuspensionParams",
+    "ThermalParams",
     "VehicleParams",
     "get_parameter_set",
     "moved_key_message",
@@ -53,6 +54,7 @@ class Parameters:
     motor: MotorParams = field(default_factory=MotorParams)
     battery: BatteryParams = field(default_factory=BatteryParams)
     aging: AgingParams = field(default_factory=AgingParams)
+    thermal: ThermalParams = field(default_factory=ThermalParams)
     suspension: SuspensionParams = field(default_factory=SuspensionParams)
     actuator: ActuatorParams = field(default_factory=ActuatorParams)
     control: ControlParams = field(default_factory=ControlParams)
@@ -129,7 +131,33 @@ def paper() -> Parameters:
     return Parameters()
 
 
-_SETS: dict[str, Callable[[], Parameters]] = {"paper": paper}
+def physical() -> Parameters:
+    """The paper's car with the physics the paper leaves out (docs/actuator.md, stop_handling.md).
+
+    Same vehicle, battery, motor, ride model, road class and controllers as :func:`paper`,
+    with two changes that make the battery side of the study mean something:
+
+    * ``road.stop_handling = "ramp"``: the road input fades to zero over
+      ``road.stop_ramp_distance_m`` before a stop and back in after it. The paper's
+      ``"zero"`` steps every wheel input by the local road height at each stop and start
+      (1–13 mm on class A, up to 0.1 m on class D), and on UDDS those artificial steps, not
+      the road, set the cycle's maximum travel (docs/stop_handling.md).
+    * ``actuator.electrical_model = "electromagnetic"``: a permanent-magnet actuator whose
+      electric power is F·δ̇ + R·(F/k_F)² through a converter, so holding a force costs
+      copper loss and absorbed power is returned only through the converter, less the
+      copper loss. With the ``ideal`` model of the paper (P/η, P·η) a held force costs
+      nothing, so a controller that holds large forces looks as cheap to the battery as
+      one that does not.
+
+    The thermal model and everything else stay as in :func:`paper`.
+    """
+    return Parameters().replace(
+        road={"stop_handling": "ramp"},
+        actuator={"electrical_model": "electromagnetic"},
+    )
+
+
+_SETS: dict[str, Callable[[], Parameters]] = {"paper": paper, "physical": physical}
 
 
 def parameter_set_names() -> list[str]:
