@@ -24,3 +24,18 @@ def test_road_class_sweep_file_is_valid():
     # 1 cycle x 4 road classes x 3 controllers x 1 seed
     assert len(sweep.points) == 12
     assert sweep.metric == "avg_power_consumed_w"
+
+
+def test_tutorial_runs_every_step(monkeypatch, capsys, tmp_path):
+    monkeypatch.setenv("EVRIDE_EXAMPLE_QUICK", "1")
+    monkeypatch.setenv("EVRIDE_TUTORIAL_OUT", str(tmp_path))
+    monkeypatch.setattr("sys.argv", ["tutorial.py"])
+    ns = runpy.run_path(str(EXAMPLES / "tutorial.py"), run_name="__main__")
+    out = capsys.readouterr().out
+    for step in range(1, 8):
+        assert f"{step}." in out
+    assert list(ns["table"].index) == ["passive", "skyhook", "fuzzy"]
+    assert ns["opt"].best_J <= ns["opt"].reference_terms["J"]  # elitist, default genes inside
+    assert (tmp_path / "tutorial_controllers.png").is_file()
+    assert (tmp_path / "ga" / "report.html").is_file()
+    assert ns["kind"] == "optimize"
