@@ -10,7 +10,7 @@ prepares the :class:`~evride.optimize.StudyEvaluator` (wheel inputs, plant, trac
 runs :func:`~evride.optimize.optimize_controller` in process for two generations. The peak
 resident set size is ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` at the end of the
 subprocess; the resident size after imports and after preparation (``VmRSS`` in
-``/proc/self/status``) show where it goes. Target (DESIGN §5): peak ≤ 1.5 GB at P = 256.
+``/proc/self/status``) show where it goes. Target (docs/design.md §5): peak ≤ 1.5 GB at P = 256.
 Memory is given in MB = 10^6 bytes. Writes ``benchmarks/results/bench_memory.json`` and prints
 a table.
 """

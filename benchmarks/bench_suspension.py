@@ -6,7 +6,7 @@ Run from the repository root::
     python benchmarks/bench_suspension.py --quick    # fewer repeats and points (about 1 min)
     python benchmarks/bench_suspension.py --full     # adds P = 512 and longer reference windows
 
-What is measured (DESIGN.md §5), all on WLTC class 3 (1800 s) at dt = 2 ms, road ISO class A
+What is measured (docs/design.md §5), all on WLTC class 3 (1800 s) at dt = 2 ms, road ISO class A
 from seed 1, the fuzzy controller with random valid genes (uniform in ``gene_bounds``):
 
 * evaluations per second of ``run_ride_batch`` for P = 64 (median of the repeats), and the

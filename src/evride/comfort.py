@@ -1,4 +1,4 @@
-"""ISO 2631-1 frequency weightings and the ride index (paper Eqs. 15–16; MODEL_FACTS §1).
+"""ISO 2631-1 frequency weightings and the ride index (paper Eqs. 15–16; docs/model_facts.md §1).
 
 The weightings of ISO 2631-1:1997 Annex A (parameters of ISO 8041) are built as a cascade of
 analog blocks, each at most second order::
@@ -12,7 +12,7 @@ analog blocks, each at most second order::
 
 A block whose frequency is infinite in the table is omitted (f3 = ∞ leaves the numerator of H_t
 equal to 1). Each analog block becomes one second-order section of the digital filter through
-the bilinear (Tustin) transform at the simulation step, as DESIGN §4 prescribes, so the kernel
+the bilinear (Tustin) transform at the simulation step, as design.md §4 prescribes, so the kernel
 can run the filter sample by sample with ``scipy.signal.sosfilt``-compatible coefficients.
 
 Examples
@@ -56,9 +56,9 @@ __all__ = [
     "weighting_sos",
 ]
 
-#: ISO 2631-1 multiplying factor for pitch (seat rotation ry, We), m/rad (MODEL_FACTS §1.4).
+#: ISO 2631-1 multiplying factor for pitch (seat rotation ry, We), m/rad (docs/model_facts.md §1.4).
 K_PITCH_M_PER_RAD = 0.40
-#: ISO 2631-1 multiplying factor for roll (seat rotation rx, We), m/rad (MODEL_FACTS §1.4).
+#: ISO 2631-1 multiplying factor for roll (seat rotation rx, We), m/rad (docs/model_facts.md §1.4).
 K_ROLL_M_PER_RAD = 0.63
 
 #: Weightings available (rows of ``iso2631_filter_parameters.csv``).
@@ -234,7 +234,7 @@ def weighting_sos(name: str, dt_s: float, prewarp_Hz: float | None = None) -> np
     prewarp_Hz : float, optional
         If given, frequency (Hz, below fs/2) at which the bilinear transform is pre-warped so
         the digital response equals the analog one exactly there. Default: no pre-warping
-        (DESIGN §4: plain bilinear transform at the simulation step).
+        (docs/design.md §4: plain bilinear transform at the simulation step).
 
     Returns
     -------
@@ -360,7 +360,7 @@ def weighted_rms(
         Weighting name (``"Wk"`` for bounce, ``"We"`` for pitch and roll).
     settle_s : float, optional
         Leading time excluded from the RMS (the filter still runs over it). Default 0:
-        RMS over the whole cycle, as DESIGN §4 prescribes.
+        RMS over the whole cycle, as docs/design.md §4 prescribes.
 
     Returns
     -------
@@ -422,7 +422,7 @@ def ride_index(
     -----
     The paper's Eq. 16 writes RI as the root sum of squares of the three weighted RMS values
     without factors, but its text states the ISO 2631-1 multiplying factors k = 0.40 m/rad
-    (pitch) and 0.63 m/rad (roll) (MODEL_FACTS §1.4); they are applied here, which also makes
+    (pitch) and 0.63 m/rad (roll) (model_facts.md §1.4); they are applied here, which also makes
     the units consistent (rad/s² × m/rad = m/s²).
     """
     az = np.asarray(az_w_rms, dtype=float)

@@ -10,7 +10,7 @@ A config file overrides any parameter of a named set::
     [actuator]
     max_force_rate_N_per_s = inf   # TOML's inf and -inf are floats: "no limit"
 
-Values are type-checked with pydantic at this I/O edge (STYLE §2); physical checks are the
+Values are type-checked with pydantic at this I/O edge (docs/design.md §7); physical checks are the
 dataclasses' own. Any error names the key path, e.g. ``suspension.sprung_mass_kg``.
 """
 

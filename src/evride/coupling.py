@@ -12,7 +12,7 @@ Every result that has a battery in it goes through :func:`couple`:
 So a change to the chain (a new load, a thermal model, another fade law) is made here once and
 reaches every command.
 
-The chain (DESIGN §1), per drive-cycle interval k (1 s for the bundled cycles) and candidate p::
+The chain (design.md §1), per drive-cycle interval k (1 s for the bundled cycles) and candidate p::
 
     powertrain.traction_power(cycle) ─► P_traction[k]   DC power at the inverter (+ drawn)
     suspension kernel ─────────────────► P_act[p, k]     mean actuator electric power (+ drawn)
@@ -21,7 +21,7 @@ The chain (DESIGN §1), per drive-cycle interval k (1 s for the bundled cycles) 
       ─► powertrain.simulate_battery     RINT pack at the terminal power P_batt (limits flagged)
                                           → SOC, current, voltage, Ah throughput, energies
       ─► powertrain.capacity_fade        Q_loss % from Ah throughput, SOC_min, mean C-rate
-      ─► DriveResult.metrics_arrays()    DESIGN §6 energy keys, shape (P,)
+      ─► DriveResult.metrics_arrays()    docs/design.md §6 energy keys, shape (P,)
       (+ ride_metrics_dict(ride))        the ride keys of the same candidates, and ``diverged``
 
 The traction power is the same for every candidate (the suspension does not change the
@@ -60,7 +60,7 @@ __all__ = [
     "ride_metrics_dict",
 ]
 
-#: DESIGN §6 metric keys of every coupled evaluation (``objective`` is added by the optimiser);
+#: design.md §6 metric keys of every coupled evaluation (``objective`` is added by the optimiser);
 #: the full dict has more (powertrain extras, every ride key, ``diverged``).
 METRIC_KEYS = (
     "distance_km", "duration_s", "max_speed_kmh",
@@ -169,7 +169,7 @@ def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params:
     drive : DriveResult
         Battery trace (P, ...) and fade.
     metrics : dict of str to numpy.ndarray (P,)
-        ``drive.metrics_arrays()`` as floats: the DESIGN §6 energy keys (``soc_init``,
+        ``drive.metrics_arrays()`` as floats: the docs/design.md §6 energy keys (``soc_init``,
         ``soc_end``, ``ah_throughput``, ``q_loss_pct``, ``battery_energy_*``,
         ``net_battery_energy_kwh``, ``wh_per_km``, ``distance_km``, ``duration_s``,
         ``max_speed_kmh``) and the powertrain extras; with ``ride``, the ride keys and

@@ -1,4 +1,4 @@
-"""The scalar objective J of the controller optimisation (paper Eq. 16, DESIGN §4).
+"""The scalar objective J of the controller optimisation (paper Eq. 16, docs/design.md §4).
 
 .. math::
 
@@ -21,7 +21,7 @@ Table 5) while its own Table 5 shows ride and fade improvements of only 2–15 %
 with references equal to the non-optimised values that is impossible (J would stay ≈ 3.9+).
 The paper's normalisers (RI-bar, ST-bar, Q_loss-bar of Eq. 16) are therefore not the
 non-optimised values and are not given anywhere; they are not reproducible, and evride uses the
-documented choice of DESIGN §4 instead. Absolute J values are not comparable with the paper;
+documented choice of docs/design.md §4 instead. Absolute J values are not comparable with the paper;
 relative improvements of each term are.
 """
 
@@ -101,7 +101,7 @@ class ObjectiveReference:
         if "diverged" in metrics and bool(np.atleast_1d(metrics["diverged"])[index]):
             raise ParameterError(
                 "the non-optimised reference controller diverged; no objective reference can be "
-                "formed (check the fuzzy scales and max force, DESIGN §4 stability)"
+                "formed (check the fuzzy scales and max force, docs/design.md §4 stability)"
             )
 
         def pick(key: str) -> float:

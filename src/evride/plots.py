@@ -8,7 +8,7 @@ can be redrawn from saved results.
 Figures are built with :class:`matplotlib.figure.Figure` directly, never through
 ``pyplot``: no global figure registry (nothing to close, no leak across a long study) and
 no GUI backend is ever selected; :meth:`~matplotlib.figure.Figure.savefig` renders with Agg.
-matplotlib is imported inside the functions (STYLE §7) so that ``import evride`` stays light.
+matplotlib is imported inside the functions (design.md §7) so that ``import evride`` stays light.
 
 Cycle dictionaries keep their insertion order, which becomes the left-to-right panel order.
 """

@@ -316,7 +316,7 @@ def table5_markdown(summary: Mapping[str, Any]) -> str:
         "Notes",
         "",
         "- J is Eq. 16 with the Non-OP controller's RI, travels and Q_loss as normalisers "
-        "(DESIGN §4), so J(Non-OP) = 4 + (1 - SOC_end)/SOC_init with unit weights; the paper's "
+        "(design.md §4), so J(Non-OP) = 4 + (1 - SOC_end)/SOC_init with unit weights; the paper's "
         "normalisers are not published, its absolute J values are not comparable with ours "
         "(see evride.objective).",
         "- Q_BA is the capacity loss of one cycle in %, Eq. 4; the paper does not state its unit.",

@@ -1,10 +1,10 @@
 """Road profiles (ISO 8608 and measured CSV) and the wheel inputs they give over a drive cycle.
 
-DESIGN §4 (road and stops rows), paper §2.3, MODEL_FACTS §2.
+docs/design.md §4 (road and stops rows), paper §2.3, docs/model_facts.md §2.
 
 * :func:`iso8608_profile` generates the two wheel tracks from the ISO 8608 displacement PSD
   Gd(n) = Gd(n0)·(n/n0)^(−w), n0 = 0.1 cycles/m, by the random-phase harmonic method evaluated
-  with the inverse FFT (MODEL_FACTS §2.3, methods 1 and 2 are the same sum).
+  with the inverse FFT (docs/model_facts.md §2.3, methods 1 and 2 are the same sum).
 * :func:`load_profile_csv` reads a measured profile.
 * :func:`wheel_inputs` turns a profile and a drive cycle into the four road inputs z_r,i(t) on
   the simulation time grid: front wheels at the travelled distance x(t), rear wheels at x − L.
@@ -342,7 +342,7 @@ def iso8608_profile(length_m: float, road: RoadParams, rng: np.random.Generator)
 
     Notes
     -----
-    Random-phase harmonic method (Shinozuka; MODEL_FACTS §2.3) on the FFT grid
+    Random-phase harmonic method (Shinozuka; docs/model_facts.md §2.3) on the FFT grid
     n_k = k/(M·Δx), k = 1 … M/2 − 1::
 
         z(x_j) = Σ_k √(2·P_k) · cos(2π n_k x_j + φ_k),   φ_k ~ U[0, 2π) independent,

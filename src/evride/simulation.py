@@ -9,7 +9,7 @@
     res.plot(["soc"])
     res.save("run.parquet")      # + run_energy.parquet
 
-The chain is the optimiser's (DESIGN §1): the suspension closed loop at the simulation step,
+The chain is the optimiser's (docs/design.md §1): the suspension closed loop at the simulation step,
 then its mean actuator electric power per 1 s cycle interval, the traction power, the RINT
 battery and the capacity fade through :func:`evride.coupling.couple`, the one battery path of
 every command. The controller comes from :func:`evride.control.make`. A single run also records
@@ -65,7 +65,7 @@ class Result:
         ``battery_voltage_V``, ``soc_start``/``soc`` (SOC at the interval start/end), and the
         powertrain columns of :meth:`evride.powertrain.DriveResult.to_dataframe`.
     metrics : dict of str to float
-        DESIGN §6 keys plus the extra ride and powertrain keys and ``diverged``.
+        docs/design.md §6 keys plus the extra ride and powertrain keys and ``diverged``.
     params : Parameters
         Parameters of the run.
     seed : int

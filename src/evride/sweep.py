@@ -43,7 +43,7 @@ Points and rows
 The points are every combination of (cycle, grid/listed values, controller, seed), in that
 nesting order (cycle outermost); each is one row of ``results.parquet`` / ``results.csv`` with
 the columns ``point``, ``point_id``, ``cycle``, ``seed``, ``controller``, the swept keys (by their
-key path; list values as JSON text) and the DESIGN §6 metrics (``objective`` = J of Eq. 16
+key path; list values as JSON text) and the docs/design.md §6 metrics (``objective`` = J of Eq. 16
 normalised by the non-optimised fuzzy controller on the same cycle, road and parameters), then
 the extra ride metrics (weighted RMS components, actuator energies, ``airborne_fraction``,
 ``diverged``). In optimize mode the metrics are those of the GA's best controller, plus
@@ -113,7 +113,7 @@ logger = logging.getLogger(__name__)
 
 MODES = ("simulate", "optimize")
 
-#: DESIGN §6 metric keys, in table order (``objective`` last).
+#: docs/design.md §6 metric keys, in table order (``objective`` last).
 RESULT_METRICS = (
     "distance_km", "duration_s", "max_speed_kmh",
     "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",

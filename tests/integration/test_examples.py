@@ -1,4 +1,4 @@
-"""The examples run as documented (STYLE §8: examples run as tests)."""
+"""The examples run as documented (docs/design.md §7: examples run as tests)."""
 
 from __future__ import annotations
 

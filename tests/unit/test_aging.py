@@ -1,4 +1,4 @@
-"""Capacity fade (paper Eqs. 2–4; MODEL_FACTS §3)."""
+"""Capacity fade (paper Eqs. 2–4; docs/model_facts.md §3)."""
 
 from __future__ import annotations
 
@@ -12,11 +12,11 @@ from evride.powertrain._data import read_reference_csv
 from evride.powertrain.aging import WANG2011
 
 P = get_parameter_set("paper")
-PACK_PER_CELL = 50.0 / 15.0   # pack Ah per reference-cell Ah (MODEL_FACTS §3.4)
+PACK_PER_CELL = 50.0 / 15.0   # pack Ah per reference-cell Ah (docs/model_facts.md §3.4)
 
 
 def test_cordoba_reference_value():
-    # MODEL_FACTS §3.1: 25 °C, r = 1, SOC_min = 0.25, 30000 Ah cell throughput → 9.3 %
+    # docs/model_facts.md §3.1: 25 °C, r = 1, SOC_min = 0.25, 30000 Ah cell throughput → 9.3 %
     q = capacity_fade(30_000.0 * PACK_PER_CELL, 0.25, P)
     assert float(q) == pytest.approx(9.3, abs=0.1)
     # 45 °C → 16.5 %

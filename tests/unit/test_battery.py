@@ -1,4 +1,4 @@
-"""ADVISOR RINT pack (paper §2.1, MODEL_FACTS §4)."""
+"""ADVISOR RINT pack (paper §2.1, docs/model_facts.md §4)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ BP = BatteryParams()
 
 def test_pack_tables_reproduce_model_facts_4_3():
     t = pack_tables(BP)
-    # MODEL_FACTS §4.3 (rounded to 0.1 V and 0.001 Ω), 114S × 7.107 at 25 °C
+    # docs/model_facts.md §4.3 (rounded to 0.1 V and 0.001 Ω), 114S × 7.107 at 25 °C
     assert t.voc_V == pytest.approx([356.1, 381.8, 391.4, 401.1, 412.2, 427.7, 444.4], abs=0.051)
     assert t.r_discharge_ohm == pytest.approx([1.155, 0.243, 0.135, 0.079, 0.081, 0.089, 0.092],
                                               abs=5.1e-4)

@@ -71,7 +71,7 @@ def test_analog_sections_match_scipy_freqs():
 
 
 def test_other_weightings_reference_values():
-    # MODEL_FACTS §1.3 cautions (b), (c): formula values Wj(4 Hz) = 0.625, Wd(10 Hz) = 0.2017.
+    # docs/model_facts.md §1.3 cautions (b), (c): formula values Wj(4 Hz) = 0.625, Wd(10 Hz) = 0.2017.
     assert float(comfort.weighting_frequency_response("Wj", 4.0)) == pytest.approx(0.625,
                                                                                    rel=0.005)
     assert float(comfort.weighting_frequency_response("Wd", 10.0)) == pytest.approx(0.2017,

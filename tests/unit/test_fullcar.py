@@ -50,7 +50,7 @@ def test_geometry_and_input_maps(model: FullCarModel) -> None:
     # Travel of corner FL from a unit pitch (nose up): +a; from a unit roll (left up): +w/2.
     assert S[1, 0] == pytest.approx(a) and S[1, 2] == pytest.approx(-b)
     assert S[2, 0] == pytest.approx(0.75) and S[2, 1] == pytest.approx(-0.75)
-    # +F pushes body corner i up and wheel i down (DESIGN §3); passive car has no actuator.
+    # +F pushes body corner i up and wheel i down (docs/design.md §3); passive car has no actuator.
     expected_bu = S if model.active else np.zeros((7, 4))
     np.testing.assert_array_equal(model.B_u, expected_bu)
     np.testing.assert_allclose(model.B_r[3:], np.diag(model.tyre_N_per_m))
@@ -90,7 +90,7 @@ def test_natural_frequencies() -> None:
     passive = FullCarModel.from_params(SUSP, active=False)
     active = FullCarModel.from_params(SUSP, active=True)
     f = passive.natural_frequencies_Hz()
-    assert 0.8 <= f[0] <= 0.9 and 0.8 <= f[1] <= 0.9  # bounce and pitch, MODEL_FACTS §6
+    assert 0.8 <= f[0] <= 0.9 and 0.8 <= f[1] <= 0.9  # bounce and pitch, docs/model_facts.md §6
     assert 0.9 <= f[2] <= 1.2  # roll
     assert np.all((10.0 < f[3:]) & (f[3:] < 12.0))  # wheel hop ≈ 11 Hz
     # The softer active springs lower the body modes by about sqrt(0.75).

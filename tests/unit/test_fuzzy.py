@@ -24,7 +24,7 @@ def _brute_force_u(d: float, dd: float, bp: np.ndarray, n: int = 1_000_001) -> f
     """Independent reference: Mamdani by definition, centroid by a 10⁶-point trapezoid rule."""
 
     def mf(x: np.ndarray, p: np.ndarray) -> np.ndarray:
-        # the five sets written out from their corner points (DESIGN §4)
+        # the five sets written out from their corner points (docs/design.md §4)
         corners = [(-1.0, -1.0, p[0], p[1]), (p[0], p[1], p[1], p[2]), (p[1], p[2], p[2], p[3]),
                    (p[2], p[3], p[3], p[4]), (p[3], p[4], 1.0, 1.0)]
         out = []

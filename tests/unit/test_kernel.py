@@ -297,7 +297,7 @@ def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
     stable = controller_from_name("fuzzy", rough.params, size=3)
     f_max = 1e7
     # Candidate 1: u = −Dd/a_s, so F = −u·F_max pushes along the corner acceleration with a
-    # loop gain F_max/(a_s·m_corner) ≫ 1 (DESIGN §4 stability): it blows up within
+    # loop gain F_max/(a_s·m_corner) ≫ 1 (docs/design.md §4 stability): it blows up within
     # milliseconds. Candidates 0 and 2: the default surface scaled back to its 1 kN force.
     surfaces = fuzzy.scale_tables(stable.surfaces, stable.max_force_N[0] / f_max)
     surfaces[1] = fuzzy.tabulate(lambda d, dd: -dd, fuzzy.default_breakpoints(),
@@ -323,7 +323,7 @@ def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
 def test_midstep_extrapolation_is_second_order() -> None:
     # A smooth road (sum of sines, exactly representable at every step) isolates the error of
     # holding the command over the step: with the mid-step extrapolation it falls as dt²,
-    # holding u_k it falls as dt (DESIGN §4 time step).
+    # holding u_k it falls as dt (docs/design.md §4 time step).
     duration, speed = 12.0, 15.0
     f = np.array([1.1, 2.3, 4.7, 8.9, 13.0])
     amp = np.array([8e-3, 4e-3, 2e-3, 1e-3, 6e-4])

@@ -1,4 +1,4 @@
-"""Objective J of paper Eq. 16 (DESIGN §4)."""
+"""Objective J of paper Eq. 16 (docs/design.md §4)."""
 
 from __future__ import annotations
 

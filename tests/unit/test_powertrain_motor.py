@@ -1,4 +1,4 @@
-"""Motor envelope and the three efficiency maps (MODEL_FACTS §5)."""
+"""Motor envelope and the three efficiency maps (docs/model_facts.md §5)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from evride.params import MotorParams
 from evride.powertrain import MotorModel
 from evride.powertrain.motor import RPM_PER_RAD_S
 
-KC, KI, KW, C0 = 0.085, 0.11, 3.0e-7, 250.0   # MODEL_FACTS §5.3 loss-model coefficients
+KC, KI, KW, C0 = 0.085, 0.11, 3.0e-7, 250.0   # docs/model_facts.md §5.3 loss-model coefficients
 
 
 def _w(rpm):
@@ -28,7 +28,7 @@ def pmsm() -> MotorModel:
 
 def test_envelope(pmsm):
     base_rpm = 75_000.0 / 280.0 * RPM_PER_RAD_S
-    assert base_rpm == pytest.approx(2558, abs=1)          # MODEL_FACTS §5.1
+    assert base_rpm == pytest.approx(2558, abs=1)          # docs/model_facts.md §5.1
     assert pmsm.max_torque_Nm(_w([0.0, 1000.0, 2500.0])) == pytest.approx([280.0] * 3)
     t = pmsm.max_torque_Nm(_w([5000.0, 10000.0]))
     assert t == pytest.approx(75_000.0 / _w([5000.0, 10000.0]), rel=1e-12)
@@ -52,7 +52,7 @@ def test_pmsm_loss_between_grid_points(pmsm):
 
 
 def test_pmsm_efficiency_landmarks(pmsm):
-    # MODEL_FACTS §5.3: 91 % at 280 N·m / 2700 rpm, 81 % at 280 N·m / 1000 rpm,
+    # docs/model_facts.md §5.3: 91 % at 280 N·m / 2700 rpm, 81 % at 280 N·m / 1000 rpm,
     # 94 % at 76 N·m / 10000 rpm, peak 95.9 % near 6000 rpm / 126 N·m
     eff = pmsm.efficiency(_w([2700.0, 1000.0, 10000.0, 6000.0]), np.array([280.0, 280, 76, 126]))
     assert eff == pytest.approx([0.91, 0.81, 0.94, 0.959], abs=0.006)

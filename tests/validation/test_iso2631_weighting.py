@@ -1,7 +1,7 @@
 """ISO 2631-1 Wk/We weighting against the standard's one-third-octave tables (Tables 3 and 4).
 
 Reference: tests/data/iso2631_wk_we_third_octave.csv, ``*_table_x1000`` columns (the values as
-printed in the standard, transcribed in public code; MODEL_FACTS §1.3).
+printed in the standard, transcribed in public code; docs/model_facts.md §1.3).
 
 Tolerance policy
 ----------------

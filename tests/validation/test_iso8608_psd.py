@@ -1,4 +1,4 @@
-"""Generated ISO 8608 road profiles against the standard's PSD (MODEL_FACTS §2).
+"""Generated ISO 8608 road profiles against the standard's PSD (docs/model_facts.md §2).
 
 Tolerance policy
 ----------------
@@ -13,7 +13,7 @@ Tolerance policy
 * Left/right correlation: the tracks are independent; one 20 km realisation of a spectrum
   dominated by its lowest harmonics has sd(ρ) ≈ 0.04, so the mean over 8 seeds is checked
   against |ρ| < 0.05 (≈ 3.5 sd) and every seed against |ρ| < 0.15.
-* σ_z per class vs the MODEL_FACTS table (0.011–2.83 cycles/m): 3 % (table rounded to 0.1 mm).
+* σ_z per class vs the docs/model_facts.md table (0.011–2.83 cycles/m): 3 % (table rounded to 0.1 mm).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Numerical checks of the ride kernel: step convergence and energy bookkeeping.
 
-* Step convergence (DESIGN §4 "time step"): the ride index and the maximum travels change by
+* Step convergence (docs/design.md §4 "time step"): the ride index and the maximum travels change by
   less than 1 % when the step is halved from 2 ms to 1 ms, on the same physical road, for the
   non-optimised fuzzy controller and for skyhook; the change shrinks by about 4 when the step is
   halved again (second order, as the mid-step command extrapolation is designed to give).
@@ -74,7 +74,7 @@ def test_halving_the_step_changes_ri_and_travel_by_less_than_1_percent(convergen
     coarse, fine = convergence_runs[controller, 0.002], convergence_runs[controller, 0.001]
     for label, a, b in zip(("RI", "max travel front", "max travel rear"), coarse, fine,
                            strict=True):
-        # DESIGN §4 bar; measured 0.02–0.11 % on UDDS, class A.
+        # docs/design.md §4 bar; measured 0.02–0.11 % on UDDS, class A.
         assert abs(a / b - 1.0) < 0.01, label
 
 

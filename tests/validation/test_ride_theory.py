@@ -40,7 +40,7 @@ from evride.suspension import prepare_ride, run_ride_single, theory
 from evride.suspension.fullcar import FullCarModel
 from evride.suspension.reference import simulate_quarter_car_reference
 
-#: ISO 8608 class B, geometric mean of the class (MODEL_FACTS §2.2): 64e-6 m³.
+#: ISO 8608 class B, geometric mean of the class (docs/model_facts.md §2.2): 64e-6 m³.
 GD_CLASS_B_M3 = 64e-6
 SETTLE_S = 20.0
 STATIONARY_TOLERANCE = 0.03

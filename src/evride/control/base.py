@@ -3,7 +3,7 @@
 A :class:`ControllerBatch` holds P candidate controllers of one kind. The kernel reads the
 arrays directly; nothing here is called inside the time loop.
 
-Conventions (DESIGN §3–4): the actuator force F_i acts between body corner i and wheel i,
+Conventions (docs/design.md §3–4): the actuator force F_i acts between body corner i and wheel i,
 positive pushes the body up; corner order is FL, FR, RL, RR.
 """
 

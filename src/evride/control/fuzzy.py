@@ -2,8 +2,8 @@
 
 Each corner controller has two normalised inputs, d (corner body velocity / v_s) and Dd (corner
 body acceleration / a_s), both clipped to [−1, 1], and one output u in [−1, 1]; the actuator
-force is F = −u·F_max (DESIGN §4 "fuzzy inputs"). Every variable has five sets NB, NS, ZE, PS,
-PB defined by five breakpoints p1 < … < p5 in (−1, 1) (DESIGN §4 "membership functions"):
+force is F = −u·F_max (design.md §4 "fuzzy inputs"). Every variable has five sets NB, NS, ZE, PS,
+PB defined by five breakpoints p1 < … < p5 in (−1, 1) (docs/design.md §4 "membership functions"):
 
 * NB trapezoid (−1, −1, p1, p2), NS triangle (p1, p2, p3), ZE (p2, p3, p4), PS (p3, p4, p5),
   PB trapezoid (p4, p5, 1, 1).
@@ -85,7 +85,7 @@ RULES = np.array([[SET_NAMES.index(s) for s in row] for row in RULE_TABLE], dtyp
 RULES.setflags(write=False)
 
 DEFAULT_BREAKPOINTS = np.array(DEFAULT_MF_BREAKPOINTS, dtype=np.float64)
-"""Non-optimised breakpoints (−0.75, −0.5, 0, 0.5, 0.75) of every variable (DESIGN §4)."""
+"""Non-optimised breakpoints (−0.75, −0.5, 0, 0.5, 0.75) of every variable (docs/design.md §4)."""
 DEFAULT_BREAKPOINTS.setflags(write=False)
 
 MIN_GAP = 0.2
@@ -164,7 +164,7 @@ def memberships(x: np.ndarray | float, p: np.ndarray) -> np.ndarray:
     Parameters
     ----------
     x : array_like
-        Normalised values; clipped to [−1, 1] first (DESIGN §4).
+        Normalised values; clipped to [−1, 1] first (docs/design.md §4).
     p : array_like, shape (5,)
         Breakpoints p1 < … < p5 in (−1, 1).
 
@@ -848,7 +848,7 @@ def encode_breakpoints(breakpoints: np.ndarray) -> np.ndarray:
 
 
 def default_breakpoints(control: ControlParams | None = None) -> np.ndarray:
-    """Non-optimised breakpoints (3, 5): from ``control`` or DESIGN §4's defaults."""
+    """Non-optimised breakpoints (3, 5): from ``control`` or docs/design.md §4's defaults."""
     if control is None:
         return np.stack([DEFAULT_BREAKPOINTS] * 3)
     _check_control(control)
@@ -862,7 +862,7 @@ def default_genes(control: ControlParams | None = None) -> np.ndarray:
     Parameters
     ----------
     control : ControlParams, optional
-        Take the breakpoints from ``control.fuzzy_mf_*``; without it, DESIGN §4's
+        Take the breakpoints from ``control.fuzzy_mf_*``; without it, docs/design.md §4's
         (−0.75, −0.5, 0, 0.5, 0.75), whose genes are all 0.5.
 
     Returns

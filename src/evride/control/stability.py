@@ -1,4 +1,4 @@
-"""Algebraic loop of the fuzzy controller's acceleration input (DESIGN §4 "stability").
+"""Algebraic loop of the fuzzy controller's acceleration input (docs/design.md §4 "stability").
 
 Input 2 of each corner controller is the corner body acceleration Dd, and the actuator force
 reaches that acceleration instantly through the body. With F = −u·F_max and
@@ -59,7 +59,7 @@ def corner_mobility_matrix(suspension: SuspensionParams) -> np.ndarray:
             f"suspension must be a SuspensionParams, got {type(suspension).__name__}")
     s = suspension
     a, b = s.cg_to_front_axle_m, s.cg_to_rear_axle_m
-    x = np.array([a, a, -b, -b])  # pitch lever, nose-up positive (DESIGN §3)
+    x = np.array([a, a, -b, -b])  # pitch lever, nose-up positive (docs/design.md §3)
     y = 0.5 * np.array([s.track_front_m, -s.track_front_m, s.track_rear_m, -s.track_rear_m])
     return (1.0 / s.sprung_mass_kg + np.outer(x, x) / s.pitch_inertia_kg_m2
             + np.outer(y, y) / s.roll_inertia_kg_m2)
@@ -178,7 +178,7 @@ def loop_gain(breakpoints: np.ndarray, control: ControlParams, suspension: Suspe
         Body mass, inertias and geometry.
     coupling : {"full", "corner"}
         ``"full"``: λ_max of the corner mobility matrix (all four controllers together, a
-        rigorous bound); ``"corner"``: the worst single corner, 1/m_eff (DESIGN §4's m_corner).
+        rigorous bound); ``"corner"``: the worst single corner, 1/m_eff (design.md §4's m_corner).
     n_points : int, optional
         Table nodes per axis m (default ``control.fuzzy_surface_points``).
 

@@ -1,4 +1,4 @@
-"""Evaluating GA populations on a Dask cluster (DESIGN §3, §5).
+"""Evaluating GA populations on a Dask cluster (docs/design.md §3, §5).
 
 :class:`DaskExecutor` implements the executor protocol of :mod:`evride.optimize.executors`
 (``evaluate(genes) -> dict of arrays``, ``close()``) on a ``dask.distributed`` cluster: either a
@@ -17,7 +17,7 @@ How the work is shipped
   is one task and one batched kernel call on a worker, and the results are put back together
   in population order. Because the batched kernel gives each candidate the same numbers whatever
   else is in its batch, the result is bit-for-bit the in-process one, for any number of workers
-  and any chunk size (DESIGN §3: same seed, same result, whatever the number of workers).
+  and any chunk size (docs/design.md §3: same seed, same result, whatever the number of workers).
 * A worker that dies while it holds a chunk is noticed by the scheduler, which gives the chunk
   to another worker (up to ``distributed.scheduler.allowed-failures`` times, default 3);
   ``retries`` additionally re-runs a chunk whose evaluation *raised* (e.g. a ``MemoryError`` on

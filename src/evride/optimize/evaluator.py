@@ -1,4 +1,4 @@
-"""Batched evaluation of candidate controllers on one cycle and road (DESIGN §1).
+"""Batched evaluation of candidate controllers on one cycle and road (docs/design.md §1).
 
 :class:`StudyEvaluator` prepares, once, everything that does not depend on the controller
 (traction power of the cycle, road wheel inputs and discretised plant in the
@@ -22,7 +22,7 @@ from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 
-# METRIC_KEYS (the DESIGN §6 keys) lives in evride.coupling; re-exported for the optimiser.
+# METRIC_KEYS (the docs/design.md §6 keys) lives in evride.coupling; re-exported for the optimiser.
 __all__ = ["METRIC_KEYS", "GeneEvaluator", "StudyEvaluator"]
 
 
@@ -177,7 +177,7 @@ class StudyEvaluator:
     def evaluate(self, batch: ControllerBatch) -> dict[str, np.ndarray]:
         """Metrics of a batch of P controllers (dict of arrays of shape (P,)).
 
-        Returns the DESIGN §6 keys (:data:`METRIC_KEYS`), the powertrain extras, ``diverged``
+        Returns the design.md §6 keys (:data:`METRIC_KEYS`), the powertrain extras, ``diverged``
         and every other ride key (:func:`evride.coupling.ride_metrics_dict`: weighted RMS
         components, actuator energies, airborne fraction, tyre load RMS, ...).
         """

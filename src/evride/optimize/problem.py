@@ -24,7 +24,7 @@ class ControllerTuningProblem(Problem):
     """Minimise J (paper Eq. 16) over the fuzzy membership-function genes.
 
     Single objective, no constraints: every gene vector inside the box decodes to a valid
-    ordered partition (DESIGN §4), and a diverged candidate gets a finite penalty.
+    ordered partition (docs/design.md §4), and a diverged candidate gets a finite penalty.
 
     Parameters
     ----------

@@ -51,7 +51,7 @@ class OptimizationResult:
         Its weighted terms (``ride``, ``travel_front``, ``travel_rear``, ``soc``, ``qloss``) and
         ``J``.
     best_metrics : dict of str to float
-        All its metrics (DESIGN §6 keys, ``objective`` = J, and the extra ride keys).
+        All its metrics (docs/design.md §6 keys, ``objective`` = J, and the extra ride keys).
     history : pandas.DataFrame
         One row per generation: :data:`HISTORY_COLUMNS` (``elapsed_s``/``evals_per_s`` are wall
         clock and differ between otherwise identical runs).

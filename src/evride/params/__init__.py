@@ -123,9 +123,9 @@ def paper() -> Parameters:
     """The seed paper's parameter set.
 
     Table 1 (vehicle, battery, motor) and Table 3 (ride model) as published, with the fills of
-    DESIGN §4 where the paper is silent: geometry a = 1.25 m, b = 1.38 m, tracks 1.50 m
-    (MODEL_FACTS §6); driveline ratio 7.5, wheel radius 0.30 m, η_T = 0.97; ADVISOR
-    ``ESS_LI7_temp`` RINT pack 114S × 7.107 (MODEL_FACTS §4.3); PMSM loss-model map (§5.3);
+    docs/design.md §4 where the paper is silent: geometry a = 1.25 m, b = 1.38 m, tracks 1.50 m
+    (docs/model_facts.md §6); driveline ratio 7.5, wheel radius 0.30 m, η_T = 0.97; ADVISOR
+    ``ESS_LI7_temp`` RINT pack 114S × 7.107 (docs/model_facts.md §4.3); PMSM loss-model map (§5.3);
     Cordoba-Arenas 2015 fade (§3.1); ISO 8608 class A road with the paper's zero-input stops.
     """
     return Parameters()

@@ -28,7 +28,7 @@ class ActuatorParams:
     """The four corner actuators of the active car: dynamics, limits, electrical model. SI.
 
     Every active controller (skyhook and fuzzy) goes through the same actuator. The command
-    held over a step (after the mid-step extrapolation) is limited in this order (DESIGN §4,
+    held over a step (after the mid-step extrapolation) is limited in this order (docs/design.md §4,
     docs/actuator.md): force |u| ≤ ``max_force_N``; slew |u_k − u_k−1| ≤
     ``max_force_rate_N_per_s``·dt (relative to the previous *held* command); electric power
     drawn P_el(u, δ̇_k) ≤ ``max_electric_power_W`` at the current deflection rate δ̇_k. The
@@ -41,11 +41,11 @@ class ActuatorParams:
     Attributes
     ----------
     time_constant_s : float
-        First-order lag τ from command to force (DESIGN §3: 10 ms). Was
+        First-order lag τ from command to force (docs/design.md §3: 10 ms). Was
         ``SuspensionParams.actuator_time_constant_s``.
     efficiency_motoring, efficiency_generating : float
         ``electrical_model = "ideal"``: P_el = P/η_m when the actuator delivers mechanical
-        power P = F·δ̇ > 0, P·η_g when it absorbs it (DESIGN §3: 0.85 / 0.85). Were
+        power P = F·δ̇ > 0, P·η_g when it absorbs it (docs/design.md §3: 0.85 / 0.85). Were
         ``SuspensionParams.actuator_efficiency_motoring/generating``. Unused by the
         electromagnetic model.
     max_force_N : float

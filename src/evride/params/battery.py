@@ -1,4 +1,4 @@
-"""Battery pack and capacity-fade parameters (paper §2.1, Table 1; MODEL_FACTS §3–4)."""
+"""Battery pack and capacity-fade parameters (paper §2.1, Table 1; docs/model_facts.md §3–4)."""
 
 from __future__ import annotations
 
@@ -16,14 +16,14 @@ class BatteryParams:
     Attributes
     ----------
     n_series_cells : int
-        Cells in series (MODEL_FACTS §4.3: 114 → V_oc(0.6) = 412 V ≈ 413 V of Table 1).
+        Cells in series (docs/model_facts.md §4.3: 114 → V_oc(0.6) = 412 V ≈ 413 V of Table 1).
     capacity_scale : float
         ADVISOR ``ess_cap_scale``: capacity multiplier on the 7.035 Ah cell (50/7.035 → 50 Ah);
         resistance scales as ``n_series_cells / capacity_scale``.
     temperature_C : float
         Fixed pack temperature (25 °C; tables span 0–41 °C).
     soc_init : float
-        Initial state of charge (DESIGN §4: 0.9).
+        Initial state of charge (docs/design.md §4: 0.9).
     soc_min : float, soc_max : float
         Usable SOC window; reaching a limit is flagged and the power is limited.
     max_discharge_power_W : float
@@ -72,7 +72,7 @@ class AgingParams:
     """Cycle capacity-fade model (paper Eq. 4). Q_loss in % of rated capacity.
 
     Defaults are Cordoba-Arenas et al. 2015 (J. Power Sources 278, 473–483), as confirmed in
-    MODEL_FACTS §3.1; the BEV conventions follow MODEL_FACTS §3.4.
+    docs/model_facts.md §3.1; the BEV conventions follow docs/model_facts.md §3.4.
 
     Attributes
     ----------

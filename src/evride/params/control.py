@@ -1,4 +1,4 @@
-"""Controller parameters: skyhook (paper Eq. 9) and fuzzy (paper §4, Table 4; DESIGN §4)."""
+"""Controller parameters: skyhook (paper Eq. 9) and fuzzy (paper §4, Table 4; docs/design.md §4)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ class ControlParams:
         controller then acts like a skyhook of about F_max·0.7/v_s ≈ 2800 N·s/m.
     fuzzy_acceleration_scale_m_per_s2 : float
         Input Dd (corner body acceleration) is divided by this and clipped to [−1, 1]. Default
-        130 m/s², set by stability, not by the signal range (DESIGN §4 "stability"): the
+        130 m/s², set by stability, not by the signal range (docs/design.md §4 "stability"): the
         exact-centroid surface of Table 4 has max|∂S/∂Dd| ≈ 8.5 for the default partition
         (up to ≈ 27 at gene-box corners with the narrowest input-2 sets), so the acceleration
         loop gain g = F_max·max|∂S/∂Dd|·λ_max(A)/a_s (:func:`evride.control.stability.loop_gain`,
@@ -45,7 +45,7 @@ class ControlParams:
         every gene vector sampled (0.0002 for the default partition); the error falls as
         1/(m − 1)². Memory per candidate 37·2·m²·8 bytes (645 kB at 33).
     fuzzy_mf_input1, fuzzy_mf_input2, fuzzy_mf_output : tuple of float
-        Non-optimised breakpoints p1 < … < p5 on [−1, 1] (DESIGN §4).
+        Non-optimised breakpoints p1 < … < p5 on [−1, 1] (docs/design.md §4).
     """
 
     skyhook_damping_Ns_per_m: float = 1500.0

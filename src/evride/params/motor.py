@@ -1,4 +1,4 @@
-"""Traction motor parameters (paper Table 1, §2.2; MODEL_FACTS §5)."""
+"""Traction motor parameters (paper Table 1, §2.2; docs/model_facts.md §5)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ class MotorParams:
     max_speed_rpm : float
         Maximum shaft speed (Table 1: 10000 rpm).
     efficiency_map : str
-        ``"pmsm_lossmodel"`` (MODEL_FACTS §5.3, default), ``"advisor_ac75"``
+        ``"pmsm_lossmodel"`` (docs/model_facts.md §5.3, default), ``"advisor_ac75"``
         (ADVISOR MC_AC75, torque-scaled to 280 N·m) or ``"constant"``.
     constant_efficiency : float
         Motor+inverter efficiency used when ``efficiency_map = "constant"``.

@@ -10,7 +10,7 @@ from ._checks import check_nonnegative, check_positive, check_range
 
 @dataclass(frozen=True)
 class ObjectiveParams:
-    """Weights of the five normalised terms of J (DESIGN §4; paper default 1 each).
+    """Weights of the five normalised terms of J (docs/design.md §4; paper default 1 each).
 
     Attributes
     ----------

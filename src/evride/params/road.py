@@ -1,4 +1,4 @@
-"""Road-input parameters (ISO 8608; paper §2.3; DESIGN §4; MODEL_FACTS §2)."""
+"""Road-input parameters (ISO 8608; paper §2.3; docs/design.md §4; docs/model_facts.md §2)."""
 
 from __future__ import annotations
 

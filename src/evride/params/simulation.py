@@ -1,4 +1,4 @@
-"""Numerical settings of the closed-loop simulation (DESIGN §4 time step)."""
+"""Numerical settings of the closed-loop simulation (docs/design.md §4 time step)."""
 
 from __future__ import annotations
 
@@ -15,12 +15,12 @@ class SimulationParams:
     Attributes
     ----------
     dt_s : float
-        Suspension/controller step (DESIGN §4: 2 ms); the linear plant is discretised exactly.
+        Suspension/controller step (design.md §4: 2 ms); the linear plant is discretised exactly.
     output_dt_s : float
         Interval of recorded time series in single runs (a multiple of ``dt_s``).
     command_midstep_extrapolation : bool
         Hold the controller command extrapolated to mid-step, u_k + ½(u_k − u_k−1), over each
-        step instead of u_k (DESIGN §4: holding the output is the main error source; the
+        step instead of u_k (docs/design.md §4: holding the output is the main error source; the
         extrapolated value is the step average of a linearly varying command). Default on.
     """
 

@@ -1,4 +1,4 @@
-"""Full-car (7-DOF) ride-model parameters (paper Table 3; DESIGN §4; MODEL_FACTS §6)."""
+"""Full-car (7-DOF) ride-model parameters (paper Table 3; design.md §4; model_facts.md §6)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ class SuspensionParams:
     Attributes
     ----------
     sprung_mass_kg : float
-        Table 3: 1376 kg (kept as published although it exceeds Table 1's 1144 kg; DESIGN §4).
+        Table 3: 1376 kg (kept as published although it exceeds Table 1's 1144 kg; design.md §4).
     roll_inertia_kg_m2, pitch_inertia_kg_m2 : float
         Table 3: I_x = 484, I_y = 2344 kg·m².
     unsprung_mass_front_kg, unsprung_mass_rear_kg : float
@@ -32,9 +32,9 @@ class SuspensionParams:
     wheelbase_m : float
         L = 2.63 m (paper §2.3).
     cg_to_front_axle_m : float
-        a = 1.25 m (MODEL_FACTS §6, derived from equal corner frequencies); b = L − a.
+        a = 1.25 m (docs/model_facts.md §6, derived from equal corner frequencies); b = L − a.
     track_front_m, track_rear_m : float
-        1.50 m (MODEL_FACTS §6, UNCONFIRMED typical value).
+        1.50 m (docs/model_facts.md §6, UNCONFIRMED typical value).
     active_spring_factor : float
         Spring multiplier in the active case (paper §3: 0.75).
     tyre_liftoff : bool

@@ -30,13 +30,13 @@ class VehicleParams:
     grade_rad : float
         Constant road grade α (0 by default; the paper's cycles are flat).
     wheel_radius_m : float
-        Dynamic wheel radius (DESIGN §4: 0.30 m).
+        Dynamic wheel radius (docs/design.md §4: 0.30 m).
     gear_ratio : float
-        Single reduction ratio motor/wheel (DESIGN §4: 7.5).
+        Single reduction ratio motor/wheel (docs/design.md §4: 7.5).
     driveline_efficiency : float
-        η_T of Eq. 1, applied in both directions (DESIGN §4: 0.97).
+        η_T of Eq. 1, applied in both directions (docs/design.md §4: 0.97).
     aux_power_W : float
-        Constant auxiliary electrical load drawn from the battery (DESIGN §4: 0 W).
+        Constant auxiliary electrical load drawn from the battery (docs/design.md §4: 0 W).
     """
 
     mass_kg: float = 1144.0

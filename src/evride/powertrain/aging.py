@@ -1,18 +1,18 @@
 """Cycle capacity fade (paper Eqs. 2–4), Q_loss in percent of rated capacity.
 
 ``model = "cordoba2015"`` (default; Cordoba-Arenas, Onori, Guezennec & Rizzoni 2015,
-J. Power Sources 278, 473–483; MODEL_FACTS §3.1), the form of the paper's Eq. 4:
+J. Power Sources 278, 473–483; docs/model_facts.md §3.1), the form of the paper's Eq. 4:
 
     Q_loss = (α_c + β_c·r^b + γ_c·(SOC_min − SOC_0)^c) · exp(−E_a/(R_g·T)) · Ah^z
 
 ``model = "wang2011"`` (Wang et al. 2011, J. Power Sources 196, 3942–3948, via SimSES;
-MODEL_FACTS §3.2), LFP cells, no SOC term:
+docs/model_facts.md §3.2), LFP cells, no SOC term:
 
     Q_loss = B(C) · exp(−(31700 − 370.3·C)/(R_g·T)) · Ah^0.55,  B = 31630 − (2C/3 − 1/3)·9949,
 
 with C the cycle-average |I|/Q clamped to [0.5, 2] (the range the linear fit of B covers).
 
-BEV conventions (MODEL_FACTS §3.4): r = ``AgingParams.ratio_r`` (1: a BEV is always charge
+BEV conventions (docs/model_facts.md §3.4): r = ``AgingParams.ratio_r`` (1: a BEV is always charge
 depleting), SOC_min from the trace clamped to ≥ ``soc_min_clamp``, T in K, and the pack
 throughput ∫|I|dt (Eq. 3, charge and discharge) scaled to the cell the model was fitted on so
 that the number of equivalent full cycles is kept: Ah_model = Ah_pack · Q_ref / Q_pack.

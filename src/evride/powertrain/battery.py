@@ -1,7 +1,7 @@
 """ADVISOR RINT battery pack with the ``ESS_LI7_temp`` cell tables (paper §2.1).
 
 The pack is an ideal source V_oc(SOC, T) in series with a resistance R(SOC, T), with separate
-discharge and charge resistances (MODEL_FACTS §4). Per-cell table values are scaled to the
+discharge and charge resistances (docs/model_facts.md §4). Per-cell table values are scaled to the
 pack as ADVISOR does: V_oc × n_series, R × n_series / capacity_scale, capacity
 7.035 Ah × capacity_scale (at 25 °C; the C/3 capacity and the coulombic efficiency are
 interpolated in temperature too). The temperature is fixed (``BatteryParams.temperature_C``);

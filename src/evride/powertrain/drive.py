@@ -385,7 +385,7 @@ def _reintegrate(cycle: DriveCycle, rl: RoadLoad, pts: dict[str, np.ndarray],
     return out
 
 
-#: metric keys of :attr:`DriveResult.metrics` (DESIGN §6 plus limit counts and the
+#: metric keys of :attr:`DriveResult.metrics` (docs/design.md §6 plus limit counts and the
 #: nothing-silently-wrong checks: trace miss, SOC floor, energy the pack could not deliver)
 METRIC_KEYS = (
     "distance_km", "duration_s", "max_speed_kmh", "mean_speed_kmh", "idle_time_s", "n_stops",
@@ -472,7 +472,7 @@ class DriveResult:
 
     @property
     def metrics(self) -> dict[str, Any]:
-        """Metrics with the DESIGN §6 keys (and limit-event counts).
+        """Metrics with the docs/design.md §6 keys (and limit-event counts).
 
         Plain Python numbers for a single candidate (P = 1), (P,) arrays otherwise; keys in
         :data:`METRIC_KEYS`. ``wh_per_km`` is the net battery energy per distance; the

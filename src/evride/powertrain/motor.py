@@ -3,12 +3,12 @@
 Three efficiency maps are available (``MotorParams.efficiency_map``):
 
 ``"pmsm_lossmodel"`` (default)
-    The constructed 280 N·m / 10000 rpm PMSM map of MODEL_FACTS §5.3
+    The constructed 280 N·m / 10000 rpm PMSM map of docs/model_facts.md §5.3
     (``pmsm_280Nm_10krpm_lossmodel_map.csv``). The *loss* in W is interpolated bilinearly in
     (speed, torque): unlike the efficiency it is smooth and defined at zero torque and zero
     speed, where the efficiency is 0/0.
 ``"advisor_ac75"``
-    ADVISOR ``MC_AC75`` efficiency table (MODEL_FACTS §5.2), interpolated bilinearly in
+    ADVISOR ``MC_AC75`` efficiency table (docs/model_facts.md §5.2), interpolated bilinearly in
     (speed, torque); loss = P_mech·(1/η − 1) motoring and |P_mech|·(1 − η) generating.
 ``"constant"``
     One efficiency η in both quadrants (for bookkeeping checks).

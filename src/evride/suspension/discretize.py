@@ -1,4 +1,4 @@
-"""Exact discretisation of the full car with actuator lag, per tyre-contact mode (DESIGN §4).
+"""Exact discretisation of the full car with actuator lag, per tyre-contact mode (design.md §4).
 
 Plant state x = [q (7), q̇ (7), F (4)] (18), ẋ = A x + B u + B_road z_r + g (see
 :meth:`FullCarModel.state_space`). Over one step [t_k, t_k + dt]:

@@ -1,4 +1,4 @@
-"""Linear 7-DOF full-car ride model (paper Eqs. 5–8; DESIGN §3–4).
+"""Linear 7-DOF full-car ride model (paper Eqs. 5–8; docs/design.md §3–4).
 
 Generalised coordinates (deviations from static equilibrium)::
 

@@ -2,7 +2,7 @@
 
 One compiled function, :func:`ride_kernel`, advances the full car with actuator lag, tyre
 lift-off, four corner controllers and the ISO 2631-1 filters for every candidate, and streams
-the ride metrics (DESIGN §5): nothing of the length of the cycle is stored per candidate except
+the ride metrics (design.md §5): nothing of the length of the cycle is stored per candidate except
 the mean actuator electric power of each cycle interval.
 
 Layout. Candidates are split into chunks, one ``prange`` iteration each (one or more per
@@ -19,7 +19,7 @@ Step k (t_k = k·dt), per candidate:
    corner accelerations, tyre extension z_u,i − z_r,i and the contact mode;
 2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max,p·S(d, Dd) with
    the candidate's own scales) and the value held over the step, extrapolated to mid-step:
-   u_k + ½(u_k − u_k−1) (DESIGN §4); then the actuator limits (docs/actuator.md), in this
+   u_k + ½(u_k − u_k−1) (docs/design.md §4); then the actuator limits (docs/actuator.md), in this
    order: |u| ≤ F_max (fuzzy: also its own output scale), |u − u_last| ≤ rate·dt relative to
    the previous held value (when a rate is set), electric power drawn at the current rate
    P_el(u, δ̇_k) ≤ P_max (when set; closed form per electrical model); the steps with a corner

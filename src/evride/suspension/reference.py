@@ -24,7 +24,7 @@ It also offers :func:`simulate_quarter_car_reference`, an exact linear simulatio
 quarter car (exact first-order-hold discretisation), used to validate the quarter-car
 theory of :mod:`evride.suspension.theory`.
 
-Conventions (DESIGN.md §3): q = [z_s, θ, φ, z_u FL, FR, RL, RR], corner body displacement
+Conventions (docs/design.md §3): q = [z_s, θ, φ, z_u FL, FR, RL, RR], corner body displacement
 z_s + x_i θ + y_i φ with x = (+a, +a, −b, −b), y = (+w/2, −w/2, +w/2, −w/2); actuator force +F
 pushes body corner i up and wheel i down; states are deviations from static equilibrium.
 """

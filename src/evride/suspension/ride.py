@@ -66,7 +66,7 @@ __all__ = [
     "run_ride_single",
 ]
 
-#: Keys of :meth:`RideMetrics.as_dict` (DESIGN §6 names first).
+#: Keys of :meth:`RideMetrics.as_dict` (docs/design.md §6 names first).
 METRIC_KEYS = (
     "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm", "avg_power_consumed_w",
     "avg_power_regenerated_w", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",

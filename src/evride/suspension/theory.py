@@ -20,7 +20,7 @@ Two kinds of prediction are offered:
 
   with the one-sided temporal displacement PSD G_z(f) = G_d(f/v)/v.
 
-Conventions are those of DESIGN.md §3: q = [z_s, θ, φ, z_u FL, FR, RL, RR]; corner body
+Conventions are those of docs/design.md §3: q = [z_s, θ, φ, z_u FL, FR, RL, RR]; corner body
 displacement z_s + x_i θ + y_i φ with x = (+a, +a, −b, −b), y = (+w/2, −w/2, +w/2, −w/2);
 an actuator force +F pushes body corner i up and wheel i down. All states are deviations from
 static equilibrium with every tyre in contact (the linear model has no lift-off).
