@@ -29,7 +29,7 @@ def _study_summary() -> dict:
             "settings": {"ga": {"population": 10, "generations": 3},
                          "params": {"road": {"iso_class": "A"}}},
             "results": res,
-            "robustness": {"rule": "cross-cycle", "rows": [{"train": "udds", "test": "nedc",
+            "some_new_study": {"rule": "cross-cycle", "rows": [{"train": "udds", "test": "nedc",
                                                            "J": 4.1, "verdict": "robust"}]}}
 
 
@@ -121,7 +121,7 @@ def test_reproduce_report_keeps_unknown_sections_and_new_metrics(tmp_path):
     assert kind == "reproduce"
     assert [f.name for f in files] == ["table5.csv", "table5.md", "report.html"]
     h = (tmp_path / "report.html").read_text()
-    assert "Section &#x27;robustness&#x27; of summary.json" in h and "cross-cycle" in h
+    assert "Section &#x27;some_new_study&#x27; of summary.json" in h and "cross-cycle" in h
     assert "km_to_80pct_capacity" in h and "123456" in h
     assert "Verdicts" in h and "0.03709" in h  # the paper's Table 5 beside ours
     assert "iso_class" in h and "numpy" in h
