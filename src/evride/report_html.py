@@ -561,7 +561,8 @@ def _reproduce_html(folder: Path, fig_dir: Path) -> str:
         ("All metrics per controller", _metrics_by_controller(summary)),
     ]
     for key in summary:
-        if key not in _KNOWN_SUMMARY_KEYS:
+        # a section that table5.md already renders (e.g. a robustness study) is not repeated
+        if key not in _KNOWN_SUMMARY_KEYS and key.replace("_", " ").lower() not in md.lower():
             sections.append((f"Section {key!r} of summary.json", generic_html(summary[key])))
     run = {"seed": summary.get("seed"), "quick": summary.get("quick"),
            "cycles": summary.get("cycles"), **{f"ga.{k}": v for k, v in ga.items()},
