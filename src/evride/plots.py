@@ -34,12 +34,15 @@ __all__ = [
     "plot_ablation",
     "plot_actuator_power",
     "plot_control_surfaces",
+    "plot_cross_cycle",
     "plot_cycles_road_inputs",
     "plot_ev_power",
     "plot_ga_convergence",
     "plot_indices_bar",
     "plot_initial_mfs",
     "plot_mfs_optimised",
+    "plot_pareto_3d",
+    "plot_pareto_projections",
     "plot_soc",
     "save_figure",
 ]
@@ -627,4 +630,163 @@ def plot_ablation(stats: Mapping[str, Sequence[Mapping[str, Any]]], *,
                  "ride-only J (w4 = w5 = 0), (full − ride-only)/ride-only\n"
                  "error bar: 2 × pooled seed SD; red: larger than the seed spread",
                  fontsize="small")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Pareto front (evride pareto)
+# --------------------------------------------------------------------------------------------
+#: Marker style of the reference controllers on the Pareto figures.
+_PARETO_MARKERS = {
+    "non_op": ("o", "tab:blue", "fuzzy non-optimised"),
+    "passive": ("s", "0.45", "passive"),
+    "skyhook": ("^", "tab:green", "skyhook"),
+    "eq16": ("*", "tab:red", "Eq. 16 optimum (GA)"),
+    "knee": ("D", "tab:orange", "knee"),
+}
+
+
+def _pareto_label(key: str) -> str:
+    return f"{key} / non-optimised"
+
+
+def _yardstick_points(yardstick: Mapping[str, Any] | None, m: int) -> np.ndarray | None:
+    if yardstick is None:
+        return None
+    pts = np.atleast_2d(np.asarray(yardstick["objectives_norm"], dtype=float))
+    if pts.shape[1] != m:
+        raise ValueError(f"yardstick curve has {pts.shape[1]} objectives, the front {m}")
+    return pts
+
+
+def plot_pareto_projections(front: np.ndarray, objectives: Sequence[str], *,
+                            markers: Mapping[str, Mapping[str, Any]] | None = None,
+                            knee: int | None = None,
+                            yardstick: Mapping[str, Any] | None = None) -> Figure:
+    """2-D projections of a Pareto front (every pair of objectives), reference controllers marked.
+
+    Parameters
+    ----------
+    front : numpy.ndarray, shape (n, m)
+        Normalised objectives of the front points (non-optimised controller = 1).
+    objectives : sequence of str
+        The m objective keys (axis labels).
+    markers : mapping, optional
+        ``name → {"objectives_norm": (m,), ...}`` (:func:`evride.optimize.pareto.pareto_markers`);
+        ``non_op``, ``passive``, ``skyhook``, ``eq16`` and ``knee`` get their own symbols.
+    knee : int, optional
+        Row of the knee in ``front`` (ringed).
+    yardstick : mapping, optional
+        A comparison curve, ``{"label": str, "objectives_norm": (k, m)}`` (e.g. the LQR front of
+        issue 9 item 2), drawn as a dashed line sorted by the x objective of each panel.
+    """
+    F = np.atleast_2d(np.asarray(front, dtype=float))
+    m = F.shape[1]
+    pairs = [(i, j) for i in range(m) for j in range(i + 1, m)]
+    fig, axs = _new_figure(1, len(pairs), width_per_col=4.4, height_per_row=4.0)
+    ys = _yardstick_points(yardstick, m)
+    for a, (i, j) in enumerate(pairs):
+        ax = axs[0, a]
+        ax.scatter(F[:, i], F[:, j], s=14, c="0.3", alpha=0.8, label="Pareto front")
+        if knee is not None:
+            ax.scatter(F[knee, i], F[knee, j], s=110, facecolors="none", edgecolors="tab:orange",
+                       lw=1.5)
+        for name, mk in (markers or {}).items():
+            sym, col, lab = _PARETO_MARKERS.get(name, ("x", "k", name))
+            p = np.asarray(mk["objectives_norm"], dtype=float)
+            ax.scatter(p[i], p[j], marker=sym, s=90 if sym == "*" else 50, c=col, label=lab,
+                       edgecolors="k", linewidths=0.5, zorder=5)
+        if ys is not None:
+            o = np.argsort(ys[:, i], kind="stable")
+            ax.plot(ys[o, i], ys[o, j], "--", color="tab:purple",
+                    label=str(yardstick.get("label", "yardstick")) if yardstick else None)
+        ax.set_xlabel(_pareto_label(objectives[i]))
+        ax.set_ylabel(_pareto_label(objectives[j]))
+        ax.grid(alpha=0.3)
+        if a == 0:
+            ax.legend(fontsize="x-small", loc="best")
+    fig.suptitle("Pareto front, 2-D projections (normalised by the non-optimised controller)",
+                 fontsize="small")
+    return fig
+
+
+def plot_pareto_3d(front: np.ndarray, objectives: Sequence[str], *,
+                   markers: Mapping[str, Mapping[str, Any]] | None = None,
+                   knee: int | None = None,
+                   yardstick: Mapping[str, Any] | None = None) -> Figure:
+    """3-D scatter of a three-objective front (arguments of :func:`plot_pareto_projections`)."""
+    F = np.atleast_2d(np.asarray(front, dtype=float))
+    if F.shape[1] != 3:
+        raise ValueError(f"plot_pareto_3d needs 3 objectives, got {F.shape[1]}")
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.4, 5.6), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1, projection="3d")
+    ax.scatter(F[:, 0], F[:, 1], F[:, 2], s=14, c=F[:, 2], cmap="viridis", label="Pareto front")
+    if knee is not None:
+        ax.scatter(*F[knee], s=120, facecolors="none", edgecolors="tab:orange", lw=1.5)
+    for name, mk in (markers or {}).items():
+        sym, col, lab = _PARETO_MARKERS.get(name, ("x", "k", name))
+        p = np.asarray(mk["objectives_norm"], dtype=float)
+        ax.scatter(*p, marker=sym, s=90 if sym == "*" else 50, c=col, label=lab,
+                   edgecolors="k", linewidths=0.5)
+    ys = _yardstick_points(yardstick, 3)
+    if ys is not None:
+        ax.plot(ys[:, 0], ys[:, 1], ys[:, 2], "--", color="tab:purple",
+                label=str(yardstick.get("label", "yardstick")) if yardstick else None)
+    ax.set_xlabel(_pareto_label(objectives[0]), fontsize="x-small")
+    ax.set_ylabel(_pareto_label(objectives[1]), fontsize="x-small")
+    ax.set_zlabel(_pareto_label(objectives[2]), fontsize="x-small")
+    ax.legend(fontsize="x-small", loc="upper left")
+    ax.set_title("Pareto front (normalised by the non-optimised controller)", fontsize="small")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Cross-cycle robustness (Figure 17)
+# --------------------------------------------------------------------------------------------
+_QUANTITY_LABELS = {"J": "J", "ride": "ride term", "travel_front": "front travel term",
+                    "travel_rear": "rear travel term", "soc": "SOC term", "qloss": "Q_loss term"}
+
+
+def plot_cross_cycle(panels: Mapping[str, tuple[Sequence[str], Sequence[str], np.ndarray]]
+                     ) -> Figure:
+    """Figure 17: heat maps of the cross-cycle robustness, one per quantity.
+
+    Parameters
+    ----------
+    panels : mapping of quantity → (rows, columns, matrix)
+        Rows: the cycle each controller was tuned on (``all`` = on the sum of J); columns: the
+        cycle it runs on; matrix: the quantity relative to the column cycle's own optimum
+        (:func:`evride.robustness.matrix`; diagonal 1).
+    """
+    names = list(panels)
+    n_rows = max(len(v[0]) for v in panels.values())
+    n_cols = max(len(v[1]) for v in panels.values())
+    fig, axs = _new_figure(1, len(names), width_per_col=1.6 + 1.15 * n_cols,
+                           height_per_row=1.4 + 0.75 * n_rows)
+    for k, q in enumerate(names):
+        rows, cols, M = panels[q]
+        M = np.asarray(M, dtype=float)
+        ax = axs[0, k]
+        finite = M[np.isfinite(M)]
+        dev = float(np.max(np.abs(finite - 1.0))) if finite.size else 0.0
+        dev = max(dev, 1e-6)
+        im = ax.imshow(M, cmap="RdYlGn_r", vmin=1.0 - dev, vmax=1.0 + dev)
+        for i in range(M.shape[0]):
+            for j in range(M.shape[1]):
+                txt = "–" if not np.isfinite(M[i, j]) else f"{M[i, j]:.4f}"
+                ax.text(j, i, txt, ha="center", va="center", fontsize="x-small")
+        ax.set_xticks(range(len(cols)))
+        ax.set_xticklabels([cycle_label(c) for c in cols], fontsize="x-small", rotation=20)
+        ax.set_yticks(range(len(rows)))
+        ax.set_yticklabels(["all cycles" if r == "all" else cycle_label(r) for r in rows],
+                           fontsize="x-small")
+        ax.set_xlabel("run on")
+        if k == 0:
+            ax.set_ylabel("tuned on")
+        ax.set_title(f"{_QUANTITY_LABELS.get(q, q)} / own optimum", fontsize="small")
+        fig.colorbar(im, ax=ax, shrink=0.8)
+    fig.suptitle("Cross-cycle robustness: tuned on one cycle, run on another "
+                 "(relative to the target cycle's own optimum; > 1 worse)", fontsize="small")
     return fig

@@ -328,6 +328,10 @@ def table5_markdown(summary: Mapping[str, Any]) -> str:
         from .ablation import ablation_markdown
 
         lines.append(ablation_markdown(summary))
+    if summary.get("robustness"):
+        from .robustness import robustness_markdown
+
+        lines.append(robustness_markdown(summary))
     return "\n".join(lines)
 
 
@@ -463,6 +467,14 @@ def _figure_builders(results_dir: Path, summary: Mapping[str, Any]
             return plots.plot_ablation(data, ga_seeds=abl.get("ga_seeds"))
 
         out.append((ABLATION_FIGURE, fig16))
+    if summary.get("robustness"):
+        from .robustness import ROBUSTNESS_FIGURE, matrix
+
+        def fig17() -> Any:
+            panels = {q: matrix(summary, q) for q in ("J", "ride", "qloss")}
+            return plots.plot_cross_cycle(panels)
+
+        out.append((ROBUSTNESS_FIGURE, fig17))
     return out
 
 
@@ -512,6 +524,15 @@ def write_outputs(results_dir: str | Path, dest_dir: str | Path | None = None, *
         except KeyError as exc:
             raise DataError(f"summary.json of {str(src)!r}: ablation lacks {exc}") from None
         written += [Path("ablation.csv"), Path("ablation_runs.csv")]
+    if summary.get("robustness"):
+        from .robustness import robustness_frame
+
+        try:
+            robustness_frame(summary).to_csv(dst / "robustness.csv", index=False,
+                                             float_format="%.17g")
+        except KeyError as exc:
+            raise DataError(f"summary.json of {str(src)!r}: robustness lacks {exc}") from None
+        written.append(Path("robustness.csv"))
     if figures:
         from .plots import save_figure
 

@@ -292,7 +292,8 @@ def run_study(params: Parameters, *, out_dir: str | Path,
               quick: bool = False,
               progress: bool | Callable[[str], Any] | None = None,
               executor: Callable[[Any], Any] | None = None,
-              ablation: str | None = None, ablation_seeds: int = 3) -> StudyResult:
+              ablation: str | None = None, ablation_seeds: int = 3,
+              robustness: bool = False, tune_on: str | None = None) -> StudyResult:
     """Reproduce the paper's Table 5 and figures for the given cycles.
 
     Parameters
@@ -329,6 +330,13 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     ablation_seeds : int
         Number of GA seeds per objective of the ablation (default 3; at least 2 are needed to
         estimate the seed spread).
+    robustness : bool
+        Also run every cycle's tuned controller on every other cycle
+        (:mod:`evride.robustness`): ``summary["robustness"]``, ``robustness.csv``, a section of
+        ``table5.md`` and ``figures/fig17_cross_cycle.png``.
+    tune_on : {"each", "all"}, optional
+        ``"all"`` adds one controller tuned on the sum of J over all cycles (GA checkpointed in
+        ``out_dir/_joint/ga/``), evaluated on each cycle; either value implies ``robustness``.
 
     Returns
     -------
@@ -359,6 +367,9 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     if not cycles:
         raise ParameterError("cycles: give at least one drive cycle")
     ablation, n_abl = check_ablation(ablation, ablation_seeds)
+    from .robustness import check_tune_on
+
+    robustness, joint = check_tune_on(robustness, tune_on)
     ga_seeds = [int(seed) + k for k in range(n_abl)] if ablation else []
     t_start = time.perf_counter()
     out = Path(out_dir)
@@ -414,6 +425,13 @@ def run_study(params: Parameters, *, out_dir: str | Path,
             summary["results"][name] = res
             if abl is not None:
                 summary["ablation"]["results"][name] = abl
+        if robustness:
+            t_rob = time.perf_counter()
+            summary["robustness"] = _run_robustness(
+                loaded, params, optimizations, seed=int(seed), joint=joint,
+                population=population, generations=generations, out=out, progress=progress,
+                executor=executor)
+            summary["wall_time_s"]["robustness_s"] = time.perf_counter() - t_rob
         summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
         atomic_write_json(stage / "summary.json", summary)
         t_fig = time.perf_counter()
@@ -430,6 +448,46 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     return StudyResult(out_dir=out, summary=summary, table=table, markdown=markdown,
                        files=files, wall_time_s=time.perf_counter() - t_start,
                        optimizations=optimizations)
+
+
+def _run_robustness(loaded: Mapping[str, Any], params: Parameters,
+                    optimizations: Mapping[str, Any], *, seed: int, joint: bool,
+                    population: int, generations: int, out: Path, progress: Any,
+                    executor: Callable[[Any], Any] | None) -> dict[str, Any]:
+    """The cross-cycle block (:mod:`evride.robustness`): every optimum on every cycle's road.
+
+    With ``joint`` one more GA tunes the genes on the sum of J over the cycles (each with its
+    own normaliser), checkpointed in ``out/_joint/ga/`` and resumed from there.
+    """
+    from .optimize import StudyEvaluator
+    from .robustness import JOINT, JointEvaluator, cross_cycle_block
+
+    evaluators = {n: StudyEvaluator(c, params, seed=seed) for n, c in loaded.items()}
+    refs = {n: optimizations[n].reference for n in loaded}
+    genes = {n: np.asarray(optimizations[n].best_genes, dtype=float) for n in loaded}
+    joint_block = None
+    if joint:
+        logger.info("robustness: GA on the sum of J over %s", ", ".join(loaded))
+        jev = JointEvaluator(evaluators, refs)
+        ex = executor(jev) if executor is not None else None
+        try:
+            jopt, resumed = _optimise(jev, params, ga_seed=seed, ga_dir=out / "_joint" / "ga",
+                                      label="all cycles", population=population,
+                                      generations=generations, progress=progress, executor=ex)
+        finally:
+            if ex is not None:
+                ex.close()
+        genes[JOINT] = np.asarray(jopt.best_genes, dtype=float)
+        joint_block = {"best_J": float(jopt.best_J), "n_generations": len(jopt.history),
+                       "stop_reason": str(jopt.stop_reason), "resumed": bool(resumed),
+                       "ga_dir": "_joint/ga", "reference_J": float(jopt.reference_terms["J"])}
+    logger.info("robustness: %d controllers on %d cycles", len(genes), len(evaluators))
+    block = cross_cycle_block(evaluators, refs, genes, params.objective)
+    block["genes"] = {n: g.tolist() for n, g in genes.items()}
+    block["road_seed"] = seed
+    if joint_block is not None:
+        block["joint"] = joint_block
+    return block
 
 
 def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameters, *,

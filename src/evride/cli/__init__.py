@@ -16,7 +16,8 @@ from .. import __version__
 from ..errors import EvrideError
 
 # order = order in --help
-_COMMANDS = ("cycles", "drive", "simulate", "optimize", "reproduce", "report", "sweep", "config")
+_COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "reproduce", "report", "sweep",
+             "config")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -46,6 +46,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--ablation-seeds", metavar="N", type=positive_int, default=None,
                    help="GA seeds per objective of the ablation: --seed, --seed + 1, ... "
                    "(default 3; the road seed stays --seed)")
+    p.add_argument("--robustness", action="store_true",
+                   help="also run every cycle's tuned controller on every other cycle (J and "
+                   "each term relative to that cycle's own optimum); writes robustness.csv, a "
+                   "section of table5.md, summary.json['robustness'] and "
+                   "figures/fig17_cross_cycle.png")
+    p.add_argument("--tune-on", choices=("each", "all"), default=None,
+                   help="'all': also tune one controller on the sum of J over all cycles and "
+                   "evaluate it on each (row 'all' of the robustness table; implies "
+                   "--robustness); 'each': the per-cycle optima only")
     p.add_argument("--quiet", action="store_true",
                    help="no progress bars or stage messages on stderr")
     add_dask_options(p)
@@ -83,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
             result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
                                quick=args.quick, progress=not args.quiet, executor=executor,
                                ablation=args.ablation,
-                               ablation_seeds=args.ablation_seeds or 3)
+                               ablation_seeds=args.ablation_seeds or 3,
+                               robustness=args.robustness, tune_on=args.tune_on)
     finally:
         if handler is not None:
             logging.getLogger("evride.study").removeHandler(handler)

@@ -5,6 +5,9 @@
 * :class:`ControllerTuningProblem` — the vectorised pymoo problem (J of Eq. 16).
 * :func:`optimize_controller` — pymoo GA driven with ask/tell, per-generation checkpoints,
   exact resume, stall criterion, progress on stderr → :class:`OptimizationResult`.
+* :func:`pareto_tune` — multi-objective tuning of the same genes (NSGA-II/NSGA-III/AGE-MOEA),
+  same executors, per-generation checkpoints and exact resume → :class:`ParetoResult`
+  (:mod:`evride.optimize.pareto`, ``evride pareto``).
 * :class:`Executor` — the minimal protocol of who evaluates a population
   (:class:`InProcessExecutor` by default).
 """
@@ -14,6 +17,7 @@ from __future__ import annotations
 from .checkpoint import CHECKPOINT_NAME, Checkpoint
 from .evaluator import METRIC_KEYS, GeneEvaluator, StudyEvaluator
 from .executors import Executor, InProcessExecutor, concat_metrics
+from .pareto import ParetoResult, pareto_tune
 from .problem import ControllerTuningProblem
 from .progress import GenerationRecord, NullProgress, ProgressReporter, RichProgress
 from .runner import HISTORY_COLUMNS, OptimizationResult, optimize_controller
@@ -30,9 +34,11 @@ __all__ = [
     "InProcessExecutor",
     "NullProgress",
     "OptimizationResult",
+    "ParetoResult",
     "ProgressReporter",
     "RichProgress",
     "StudyEvaluator",
     "concat_metrics",
     "optimize_controller",
+    "pareto_tune",
 ]

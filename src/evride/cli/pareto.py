@@ -1,0 +1,177 @@
+"""``evride pareto``: the Pareto front of the fuzzy genes (multi-objective, NSGA-II by default)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from .. import cycles as _cycles
+from ._common import (
+    add_config_option,
+    add_dask_options,
+    add_output_options,
+    add_seed_option,
+    dask_client_from_args,
+    params_from_args,
+    positive_float,
+    positive_int,
+    print_json,
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``pareto`` sub-command."""
+    from ..optimize.pareto import ALGORITHMS, DEFAULT_OBJECTIVES, HV_REFERENCE, OBJECTIVE_KEYS
+
+    p = sub.add_parser(
+        "pareto", help="multi-objective tuning of the fuzzy controllers (Pareto front)",
+        description="Tune the 15 membership-function genes of the fuzzy corner controllers "
+                    "against several objectives at once with pymoo (NSGA-II by default), each "
+                    "normalised by the non-optimised controller on the same cycle and road. "
+                    "Writes front.csv/.parquet (genes and every metric), hypervolume.csv "
+                    f"(pymoo HV, reference point {HV_REFERENCE} in every normalised objective), "
+                    "pareto.json, 2-D projections and a 3-D scatter with the non-optimised, "
+                    "passive, skyhook, Eq. 16 optimum and knee-point controllers marked. "
+                    "Checkpoints every generation into --out; --resume continues exactly.")
+    p.add_argument("--cycle", required=True, metavar="CYCLE",
+                   help="one of " + ", ".join(_cycles.builtin_names())
+                        + " (aliases allowed) or a CSV file")
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="use only the first S seconds of the cycle (quick runs)")
+    p.add_argument("--objectives", nargs="+", default=None, metavar="KEY",
+                   help=f"at least two of {', '.join(OBJECTIVE_KEYS)} (space or comma "
+                        f"separated; default {' '.join(DEFAULT_OBJECTIVES)})")
+    p.add_argument("--algorithm", default="nsga2", metavar="NAME",
+                   help=f"one of {', '.join(ALGORITHMS)} (default nsga2)")
+    p.add_argument("--generations", type=positive_int, default=None, metavar="N",
+                   help="generations, the first being the initial population (default from the "
+                        "parameters, 40)")
+    p.add_argument("--population", type=positive_int, default=None, metavar="M",
+                   help="population size (default from the parameters, 40)")
+    eq = p.add_mutually_exclusive_group()
+    eq.add_argument("--eq16", metavar="RESULT", type=Path, default=None,
+                    help="the Eq. 16 optimum to mark: a folder (or its result.json) of "
+                         "'evride optimize' on the same cycle, road and parameters (default: "
+                         "run the GA here with the same budget, checkpointed in OUT/eq16/)")
+    eq.add_argument("--no-eq16", action="store_true", help="do not mark the Eq. 16 optimum")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="continue the run checkpointed in DIR (same settings required)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_seed_option(p)
+    add_config_option(p)
+    add_output_options(p)
+    add_dask_options(p)
+    p.set_defaults(func=run)
+
+
+def _load_eq16(path: Path, evaluator: Any) -> Any:
+    from ..errors import ParameterError
+    from ..optimize import OptimizationResult
+
+    folder = path.parent if path.suffix == ".json" else path
+    res = OptimizationResult.load(folder)
+    if res.settings.get("evaluator_fingerprint") != evaluator.fingerprint():
+        raise ParameterError(f"--eq16 {str(path)!r} was optimised on another cycle, road or "
+                             "parameter set than this run")
+    return res
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``evride pareto``."""
+    from ._common import check_out_dir
+    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
+    from ..errors import ParameterError
+    from ..optimize import StudyEvaluator, optimize_controller
+    from ..optimize.pareto import (
+        DEFAULT_OBJECTIVES,
+        check_algorithm,
+        check_objectives,
+        pareto_markers,
+        pareto_tune,
+        write_pareto_outputs,
+    )
+
+    objectives = check_objectives(args.objectives if args.objectives else DEFAULT_OBJECTIVES)
+    algorithm = check_algorithm(args.algorithm)
+    if args.resume is not None and not Path(args.resume).exists():
+        raise ParameterError(f"--resume {args.resume!r}: no such folder")
+    params = params_from_args(args)
+    cycle = _cycles.load(args.cycle)
+    if args.duration is not None:
+        cycle = cycle.head(args.duration)
+    evaluator = StudyEvaluator(cycle, params, seed=args.seed)
+    eq16 = _load_eq16(args.eq16, evaluator) if args.eq16 is not None else None
+    out = Path(args.out) if args.out is not None else (
+        Path(args.resume) if args.resume is not None else None)
+    quiet = args.quiet or args.json
+    with dask_client_from_args(args) as client:
+        executor = None
+        if client is not None:
+            from ..optimize.distributed import DaskExecutor
+
+            executor = DaskExecutor(evaluator, client=client)
+        try:
+            result = pareto_tune(
+                evaluator, params, objectives=objectives, algorithm=algorithm, seed=args.seed,
+                generations=args.generations, population=args.population, out_dir=out,
+                resume=args.resume, progress=False if quiet else None, executor=executor)
+            if eq16 is None and not args.no_eq16:
+                eq_dir = None if out is None else out / "eq16"
+                resume = eq_dir if eq_dir is not None and (eq_dir / "checkpoint.json").is_file() \
+                    else None
+                eq16 = optimize_controller(
+                    evaluator, params, seed=args.seed, out_dir=eq_dir, resume=resume,
+                    progress=False if quiet else None,
+                    generations=args.generations,
+                    population=args.population, executor=executor)
+        finally:
+            if executor is not None:
+                executor.close()
+    markers = pareto_markers(evaluator, params, result, eq16=eq16)
+    extra = {"cycle": cycle.name, "duration_s": float(cycle.time_s[-1] - cycle.time_s[0]),
+             "eq16_source": None if eq16 is None else (
+                 str(args.eq16) if args.eq16 is not None else "eq16/ (GA, same budget)")}
+    files: list[Any] = []
+    if out is not None:
+        files = write_pareto_outputs(result, markers, out, extra=extra)
+    s = result.summary()
+    if args.json:
+        print_json({**extra, "objectives": s["objectives"], "algorithm": algorithm,
+                    "seed": args.seed, "front_size": s["front_size"],
+                    "generations_run": s["generations_run"], "stop_reason": s["stop_reason"],
+                    "hv_reference_point": s["hv_reference_point"],
+                    "hypervolume": result.history["hypervolume"].tolist(),
+                    "knee": s["knee"], "markers": markers,
+                    "out": None if out is None else str(out)})
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(soft_wrap=True)
+    hv = result.history["hypervolume"]
+    console.print(f"[bold]{cycle.name}[/bold] ({algorithm}): front of {s['front_size']} "
+                  f"controllers after {s['generations_run']} generations; hypervolume "
+                  f"{hv.iloc[0]:.5f} → {hv.iloc[-1]:.5f} (reference point "
+                  f"{s['hv_reference_point']})")
+    t = Table(title="objectives / non-optimised controller")
+    t.add_column("controller")
+    for k in objectives:
+        t.add_column(k, justify="right")
+    t.add_column("front points dominating it", justify="right")
+    front = result.front_F
+    t.add_row("front (min … max)", *[f"{front[:, j].min():.4f} … {front[:, j].max():.4f}"
+                                      for j in range(len(objectives))], "")
+    for mk in markers.values():
+        t.add_row(mk["label"], *[_fmt(v) for v in mk["objectives_norm"]],
+                  str(mk["dominated_by_front_points"]))
+    console.print(t)
+    if out is not None:
+        console.print(f"written: {out} ({len(files)} files)")
+    return 0
+
+
+def _fmt(v: Any) -> str:
+    v = float(v)
+    return f"{v:.4f}" if math.isfinite(v) else str(v)
