@@ -87,7 +87,7 @@ import numpy as np
 
 from . import __version__
 from .config import apply_overrides, read_toml
-from .control.base import CONTROLLER_NAMES
+from .control.base import CONTROLLER_NAMES, PAPER_CONTROLLER_NAMES
 from .cycles import DriveCycle
 from .errors import ConfigError, EvrideError, ParameterError
 from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
@@ -362,7 +362,7 @@ def parse_sweep(data: Mapping[str, Any], *, source: str = "sweep",
         raise _fail(source, f"seeds must be a non-empty list of integers >= 0, got {seeds_raw!r}")
     seeds = [_seed(s, source, f"seeds[{i}]") for i, s in enumerate(seeds_list)]
 
-    default_ctrl = ["fuzzy"] if mode == "optimize" else list(CONTROLLER_NAMES)
+    default_ctrl = ["fuzzy"] if mode == "optimize" else list(PAPER_CONTROLLER_NAMES)
     controllers = [_controller(c, mode, source, f"controllers[{i}]")
                    for i, c in enumerate(_str_list(data, "controllers", default_ctrl, source))]
 

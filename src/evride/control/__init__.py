@@ -1,11 +1,19 @@
-"""Suspension controllers: passive, skyhook (paper Eq. 9) and fuzzy (paper §4, Table 4).
+"""Suspension controllers: passive, skyhook (paper Eq. 9), fuzzy (paper §4, Table 4) and LQR.
 
 :func:`make` builds every controller batch by name (``make("fuzzy", params, genes=g)``).
 """
 
 from __future__ import annotations
 
-from .base import CONTROLLER_NAMES, FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from .base import (
+    CONTROLLER_NAMES,
+    FUZZY,
+    LQR,
+    PAPER_CONTROLLER_NAMES,
+    PASSIVE,
+    SKYHOOK,
+    ControllerBatch,
+)
 from .factory import canonical_name, make
 from .fuzzy import (
     GENE_NAMES,
@@ -21,17 +29,21 @@ from .fuzzy import (
     mamdani,
     surface_lookup,
 )
+from .lqr import LqrDesign, lqr_batch, lqr_design
 from .stability import loop_gain
 
 __all__ = [
     "CONTROLLER_NAMES",
     "FUZZY",
     "GENE_NAMES",
+    "LQR",
+    "PAPER_CONTROLLER_NAMES",
     "PASSIVE",
     "RULES",
     "SKYHOOK",
     "ControllerBatch",
     "FuzzyController",
+    "LqrDesign",
     "canonical_name",
     "control_surfaces",
     "decode_genes",
@@ -41,6 +53,8 @@ __all__ = [
     "fuzzy_batch",
     "gene_bounds",
     "loop_gain",
+    "lqr_batch",
+    "lqr_design",
     "make",
     "mamdani",
     "surface_lookup",

@@ -18,10 +18,15 @@ from ..errors import ParameterError
 PASSIVE = 0
 SKYHOOK = 1
 FUZZY = 2
-KIND_NAMES = {PASSIVE: "passive", SKYHOOK: "skyhook", FUZZY: "fuzzy"}
+LQR = 3
+KIND_NAMES = {PASSIVE: "passive", SKYHOOK: "skyhook", FUZZY: "fuzzy", LQR: "lqr"}
+#: Every controller name :func:`evride.control.make` knows.
 CONTROLLER_NAMES = tuple(KIND_NAMES.values())
+#: The paper's three controllers (the default set of a simulate sweep).
+PAPER_CONTROLLER_NAMES = ("passive", "skyhook", "fuzzy")
 
-__all__ = ["CONTROLLER_NAMES", "FUZZY", "PASSIVE", "SKYHOOK", "ControllerBatch"]
+__all__ = ["CONTROLLER_NAMES", "FUZZY", "LQR", "PAPER_CONTROLLER_NAMES", "PASSIVE", "SKYHOOK",
+           "ControllerBatch"]
 
 # The per-candidate fuzzy scales (arrays of shape (P,)).
 _SCALES = ("velocity_scale_m_per_s", "acceleration_scale_m_per_s2", "max_force_N")
@@ -35,7 +40,8 @@ class ControllerBatch:
     ----------
     kind : int
         ``PASSIVE`` (nominal spring, no actuator), ``SKYHOOK`` (F = −c_sh·ż_s,i, Eq. 9) or
-        ``FUZZY`` (F = −u·F_max, u from the compiled Mamdani tables).
+        ``FUZZY`` (F = −u·F_max, u from the compiled Mamdani tables) or ``LQR``
+        (u = −K x + K_r z_r, full-state feedback, :mod:`evride.control.lqr`).
     skyhook_damping_Ns_per_m : numpy.ndarray, shape (P,)
         c_sh per candidate (used by ``SKYHOOK``).
     surfaces : numpy.ndarray, shape (P, 37, 2·m·m)
@@ -56,6 +62,12 @@ class ControllerBatch:
         (:class:`~evride.params.ActuatorParams`).
     genes : numpy.ndarray or None, shape (P, 15)
         The GA genes the surfaces were built from (fuzzy only), kept for reporting.
+    lqr_gain : numpy.ndarray or None, shape (P, 4, 18)
+        ``LQR``: K on the kernel state (14 plant states in kernel coordinates,
+        :func:`evride.suspension.discretize.kernel_transform`, then the 4 lag forces).
+    lqr_road_gain : numpy.ndarray or None, shape (P, 4, 4)
+        ``LQR``: K_r = K_q·Π on the road heights under the wheels, so that
+        u = −K (x − x_r) with x_r the static equilibrium on the current road.
     """
 
     kind: int
@@ -65,6 +77,8 @@ class ControllerBatch:
     acceleration_scale_m_per_s2: np.ndarray | float = 1.0
     max_force_N: np.ndarray | float = 0.0
     genes: np.ndarray | None = None
+    lqr_gain: np.ndarray | None = None
+    lqr_road_gain: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KIND_NAMES:
@@ -88,6 +102,17 @@ class ControllerBatch:
                     f"({c.shape[0]},)"
                 )
             object.__setattr__(self, name, np.array(np.broadcast_to(v.reshape(-1), c.shape)))
+        if self.kind == LQR:
+            for name, shape in (("lqr_gain", (4, 18)), ("lqr_road_gain", (4, 4))):
+                g = getattr(self, name)
+                if g is None:
+                    raise ParameterError(f"ControllerBatch of kind lqr needs {name}")
+                g = np.ascontiguousarray(g, dtype=np.float64)
+                if g.shape != (c.shape[0], *shape) or not np.all(np.isfinite(g)):
+                    raise ParameterError(
+                        f"ControllerBatch.{name} of shape {g.shape} must be finite, shape "
+                        f"({c.shape[0]}, {shape[0]}, {shape[1]})")
+                object.__setattr__(self, name, g)
 
     @property
     def size(self) -> int:
@@ -96,7 +121,7 @@ class ControllerBatch:
 
     @property
     def name(self) -> str:
-        """``"passive"``, ``"skyhook"`` or ``"fuzzy"``."""
+        """``"passive"``, ``"skyhook"``, ``"fuzzy"`` or ``"lqr"``."""
         return KIND_NAMES[self.kind]
 
     def select(self, index: int | slice | np.ndarray) -> ControllerBatch:
@@ -110,6 +135,8 @@ class ControllerBatch:
             acceleration_scale_m_per_s2=self.acceleration_scale_m_per_s2[idx],
             max_force_N=self.max_force_N[idx],
             genes=None if self.genes is None else self.genes[idx],
+            lqr_gain=None if self.lqr_gain is None else self.lqr_gain[idx],
+            lqr_road_gain=None if self.lqr_road_gain is None else self.lqr_road_gain[idx],
         )
 
     @classmethod
@@ -124,3 +151,14 @@ class ControllerBatch:
         if not np.all(np.isfinite(c)) or np.any(c < 0):
             raise ParameterError(f"skyhook damping {c.tolist()} N·s/m must be finite and >= 0")
         return cls(SKYHOOK, c, np.zeros((c.size, 1, 1)))
+
+    @classmethod
+    def lqr(cls, gain: np.ndarray, road_gain: np.ndarray) -> ControllerBatch:
+        """LQR controllers u = −K x + K_r z_r from gains (P, 4, 18) and (P, 4, 4).
+
+        Build them from weights with :func:`evride.control.lqr.lqr_batch` (or
+        ``make("lqr", params)``).
+        """
+        g = np.asarray(gain, dtype=float)
+        n = g.shape[0] if g.ndim == 3 else 0
+        return cls(LQR, np.zeros(n), np.zeros((n, 1, 1)), lqr_gain=g, lqr_road_gain=road_gain)

@@ -51,10 +51,12 @@ def make(name: str, params: Parameters, size: int = 1, genes: Any = None) -> Con
 
     Parameters
     ----------
-    name : {"passive", "skyhook", "fuzzy"}
+    name : {"passive", "skyhook", "fuzzy", "lqr"}
         Controller kind (case-insensitive). ``"passive"``: the nominal spring and damper, no
         actuator. ``"skyhook"``: F = −c_sh·ż_s with ``params.control.skyhook_damping_Ns_per_m``
-        (paper Eq. 9). ``"fuzzy"``: without ``genes`` the non-optimised controller
+        (paper Eq. 9). ``"lqr"``: full-state feedback with the weights
+        ``params.control.lqr_weight_*`` (:mod:`evride.control.lqr`, docs/lqr.md).
+        ``"fuzzy"``: without ``genes`` the non-optimised controller
         (:func:`~evride.control.fuzzy.default_fuzzy_batch`, ``params.control.fuzzy_mf_*``),
         with ``genes`` the controllers those genes encode
         (:func:`~evride.control.fuzzy.fuzzy_batch`).
@@ -88,6 +90,11 @@ def make(name: str, params: Parameters, size: int = 1, genes: Any = None) -> Con
         return ControllerBatch.passive(n)
     if key == "skyhook":
         return ControllerBatch.skyhook(np.full(n, params.control.skyhook_damping_Ns_per_m))
+    if key == "lqr":
+        from .lqr import lqr_batch
+
+        one = lqr_batch(params, 1)
+        return one if n == 1 else one.select(np.zeros(n, dtype=np.int64))
 
     from .fuzzy import default_fuzzy_batch, fuzzy_batch
 

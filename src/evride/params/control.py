@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ParameterError
-from ._checks import check_positive
+from ._checks import check_nonnegative, check_positive
 
 DEFAULT_MF_BREAKPOINTS = (-0.75, -0.5, 0.0, 0.5, 0.75)
 
@@ -46,6 +46,14 @@ class ControlParams:
         1/(m − 1)². Memory per candidate 37·2·m²·8 bytes (645 kB at 33).
     fuzzy_mf_input1, fuzzy_mf_input2, fuzzy_mf_output : tuple of float
         Non-optimised breakpoints p1 < … < p5 on [−1, 1] (docs/design.md §4).
+    lqr_weight_accel, lqr_weight_travel, lqr_weight_force : float
+        Weights of the LQR controller (``control.make("lqr", params)``, docs/lqr.md):
+        J = ∫ [q_a·(z̈_s² + (0.40·θ̈)² + (0.63·φ̈)²) + q_δ·Σδ_i² + q_u·Σu_i²] dt, per
+        (m/s²)², m² and N². Defaults 1, 1e3 and 1e-6 (Bryson's rule: 1 m/s² of unweighted
+        body acceleration costs as much as 32 mm of travel or 1 kN of command, the force
+        limit). On class B at 25 m/s that gives RMS force ≈ 55 N, far inside the limit, and
+        closed-loop poles no faster than ≈ 220 rad/s (0.44 per 2 ms step; docs/lqr.md). q_a,
+        q_δ >= 0, not both 0; q_u > 0.
     """
 
     skyhook_damping_Ns_per_m: float = 1500.0
@@ -56,10 +64,19 @@ class ControlParams:
     fuzzy_mf_input1: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_input2: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_output: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
+    lqr_weight_accel: float = 1.0
+    lqr_weight_travel: float = 1e3
+    lqr_weight_force: float = 1e-6
 
     def __post_init__(self) -> None:
         check_positive(self, "skyhook_damping_Ns_per_m", "fuzzy_velocity_scale_m_per_s",
-                       "fuzzy_acceleration_scale_m_per_s2", "fuzzy_max_force_N")
+                       "fuzzy_acceleration_scale_m_per_s2", "fuzzy_max_force_N",
+                       "lqr_weight_force")
+        check_nonnegative(self, "lqr_weight_accel", "lqr_weight_travel")
+        if self.lqr_weight_accel == 0 and self.lqr_weight_travel == 0:
+            raise ParameterError(
+                "ControlParams.lqr_weight_accel and lqr_weight_travel are both 0: the LQR "
+                "would have nothing to control; make one of them > 0")
         n = self.fuzzy_surface_points
         if isinstance(n, bool) or not isinstance(n, int) or not 5 <= n <= 129 or n % 2 == 0:
             raise ParameterError(

@@ -18,7 +18,9 @@ Step k (t_k = k·dt), per candidate:
    its feedthrough), body accelerations z̈_s = Σf/m_s, θ̈ = Σx_i f_i/I_y, φ̈ = Σy_i f_i/I_x,
    corner accelerations, tyre extension z_u,i − z_r,i and the contact mode;
 2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max,p·S(d, Dd) with
-   the candidate's own scales) and the value held over the step, extrapolated to mid-step:
+   the candidate's own scales; LQR −K_p·x_k + K_r,p·z_r,k, the candidate's full-state gain on
+   the kernel state and road heights, :mod:`evride.control.lqr`) and the value held over the
+   step, extrapolated to mid-step:
    u_k + ½(u_k − u_k−1) (docs/design.md §4); then the actuator limits (docs/actuator.md), in this
    order: |u| ≤ F_max (fuzzy: also its own output scale), |u − u_last| ≤ rate·dt relative to
    the previous held value (when a rate is set), electric power drawn at the current rate
@@ -51,7 +53,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..control.base import FUZZY, PASSIVE, SKYHOOK
+from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK
 from .fullcar import CORNERS
 
 __all__ = [
@@ -205,6 +207,34 @@ def _command(kind, c_sky, c0, vb, u, pc):  # pragma: no cover
         for i in range(4):
             for p in range(pc):
                 u[i, p] = -c_sky[c0 + p] * vb[i, p]
+
+
+@nb.njit(**_JIT)
+def _lqr_pack(gain, road_gain, c0, kk, kz, pc):  # pragma: no cover
+    """Once per chunk: the chunk's LQR gains, candidate-last (kk (4, 18, pc), kz (4, 4, pc))."""
+    for i in range(4):
+        for j in range(18):
+            for p in range(pc):
+                kk[i, j, p] = gain[c0 + p, i, j]
+        for j in range(4):
+            for p in range(pc):
+                kz[i, j, p] = road_gain[c0 + p, i, j]
+
+
+@nb.njit(**_JIT)
+def _lqr_command(kk, kz, x, F, zk, u, pc):  # pragma: no cover
+    """Stage 2a (LQR): u_k = K_r·z_r,k − K·[x_k, F_k], a fixed order per candidate."""
+    z0, z1, z2, z3 = zk[0], zk[1], zk[2], zk[3]
+    for i in range(4):
+        for p in range(pc):
+            u[i, p] = (kz[i, 0, p] * z0 + kz[i, 1, p] * z1) + (kz[i, 2, p] * z2
+                                                                + kz[i, 3, p] * z3)
+        for j in range(14):
+            for p in range(pc):
+                u[i, p] -= kk[i, j, p] * x[j, p]
+        for j in range(4):
+            for p in range(pc):
+                u[i, p] -= kk[i, 14 + j, p] * F[j, p]
 
 
 # The fuzzy stages run over the 4·P_chunk (corner, candidate) pairs of a chunk as one loop,
@@ -653,7 +683,7 @@ def ride_kernel(
     sym_ok, phi_s, gam_s, phi_a, gam_a,
     phi_m, gu_m, gr0_m, gr1_m, gc_m, lag_decay,
     corner, body, sos_k, sos_e,
-    kind, c_sky, surfaces, inv_vs, inv_as, f_max,
+    kind, c_sky, surfaces, inv_vs, inv_as, f_max, lqr_k, lqr_kr,
     act, dt, extrapolate, liftoff,
     chunk_bounds, rec_stride, rec,
     acc_out, pint_out, diverged_out, div_step_out,
@@ -685,12 +715,15 @@ def ride_kernel(
     sos_k, sos_e : float64 (n_sections, 6)
         Wk and We second-order sections.
     kind : int
-        Controller kind (PASSIVE, SKYHOOK, FUZZY).
+        Controller kind (PASSIVE, SKYHOOK, FUZZY, LQR).
     c_sky : float64 (P,)
     surfaces : float64 (P, 37, 2·m·m)
         The fuzzy tables of :func:`evride.control.fuzzy.control_tables`.
     inv_vs, inv_as, f_max : float64 (P,)
         Fuzzy scales per candidate: 1/velocity scale, 1/acceleration scale, output scale.
+    lqr_k, lqr_kr : float64 (P, 4, 18), (P, 4, 4)
+        LQR gains per candidate on the kernel state and on the road heights (any shape with
+        three axes for other kinds: not read).
     act : float64 (N_ACT,)
         The actuator: limits and electrical model (entries :data:`ACT`).
     dt : float
@@ -722,6 +755,7 @@ def ride_kernel(
     lag_gain = 1.0 - lag_decay
     active = kind != PASSIVE
     fuzzy = kind == FUZZY
+    lqr = kind == LQR
     flat = surfaces.reshape(surfaces.size)
     row_len = float(surfaces.shape[2])
 
@@ -780,6 +814,11 @@ def ride_kernel(
         if fuzzy:
             _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc)
             m2 = 2 * (int(surfaces[c0, 0, _FZ_STEPS]) + 1)
+        npk = pc if lqr else 1
+        kk = np.zeros((4, 18, npk))
+        kz = np.zeros((4, 4, npk))
+        if lqr:
+            _lqr_pack(lqr_k, lqr_kr, c0, kk, kz, pc)
         zk = np.zeros(4)
         zk1 = np.zeros(4)
         n_dead = 0
@@ -808,6 +847,8 @@ def ride_kernel(
                     _fuzzy_place(vb_f, dd_f, fz, row_len, tw, lk, n4)
                     _fuzzy_gather(flat, m2, lk, fnum, fden, n4)
                     _fuzzy_divide(fnum, fden, fz, u_f, n4)
+                elif lqr:
+                    _lqr_command(kk, kz, x, F, zk, u, pc)
                 else:
                     _command(kind, c_sky, c0, vb, u, pc)
                 # held value, clipped to the force limit; then slew (relative to the last held

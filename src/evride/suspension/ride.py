@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from ..comfort import ride_index, weighting_sos
-from ..control.base import FUZZY, PASSIVE, SKYHOOK, ControllerBatch
+from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK, ControllerBatch
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
@@ -443,6 +443,12 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         surfaces = np.zeros((P, 1, 1))
         inv_vs = inv_as = np.ones(P)
         f_max = np.zeros(P)
+    if kind == LQR:
+        lqr_k = np.ascontiguousarray(batch.lqr_gain, dtype=np.float64)
+        lqr_kr = np.ascontiguousarray(batch.lqr_road_gain, dtype=np.float64)
+    else:
+        lqr_k = np.zeros((1, 1, 1))
+        lqr_kr = np.zeros((1, 1, 1))
     c_sky = np.ascontiguousarray(batch.skyhook_damping_Ns_per_m, dtype=np.float64)
     if kind == SKYHOOK and not (np.all(np.isfinite(c_sky)) and np.all(c_sky >= 0)):
         raise ParameterError(f"skyhook damping {c_sky.tolist()} N·s/m must be finite and >= 0")
@@ -461,7 +467,7 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         float(mats.lag_decay),
         plant.corner, plant.body, setup.sos_wk, setup.sos_we,
         kind, c_sky, np.ascontiguousarray(surfaces, dtype=np.float64), inv_vs, inv_as, f_max,
-        _actuator_array(setup), float(setup.dt_s),
+        lqr_k, lqr_kr, _actuator_array(setup), float(setup.dt_s),
         bool(setup.params.simulation.command_midstep_extrapolation),
         bool(susp.tyre_liftoff),
         _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,
@@ -539,7 +545,7 @@ def run_ride_batch(setup: RideSetup, batch: ControllerBatch, *,
         From :func:`prepare_ride`.
     batch : ControllerBatch
         P controllers of one kind; passive runs the nominal-spring car without actuators,
-        skyhook and fuzzy the active car.
+        skyhook, fuzzy and LQR the active car.
     chunk_size : int, optional
         Candidates per parallel chunk (default: P split evenly over the numba threads, at
         most 128). Results do not depend on it.
@@ -605,7 +611,7 @@ def controller_from_name(name: str, params: Parameters, size: int = 1) -> Contro
 
     Parameters
     ----------
-    name : {"passive", "skyhook", "fuzzy"}
+    name : {"passive", "skyhook", "fuzzy", "lqr"}
         ``fuzzy`` is the non-optimised controller (``params.control.fuzzy_mf_*``).
     params : Parameters
     size : int

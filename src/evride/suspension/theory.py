@@ -45,17 +45,20 @@ import numpy.typing as npt
 import scipy.linalg
 
 from ..errors import ParameterError
-from ..params import SuspensionParams
+from ..params import Parameters, SuspensionParams
 
 __all__ = [
     "CORNERS",
     "ISO8608_N0_CYCLES_PER_M",
     "LinearFullCar",
+    "LqrTradeoff",
     "RmsPrediction",
     "full_car_frequency_response",
     "full_car_linear_model",
     "full_car_periodic_rms",
     "full_car_stationary_rms",
+    "lqr_closed_loop_matrix",
+    "lqr_tradeoff_curve",
     "quarter_car_frequency_response",
     "quarter_car_parameters",
     "quarter_car_stationary_rms",
@@ -461,6 +464,7 @@ def full_car_frequency_response(
     controller: str = "passive",
     skyhook_damping_Ns_per_m: float = 0.0,
     actuator_time_constant_s: float | None = None,
+    lqr_gain: npt.ArrayLike | None = None,
 ) -> dict[str, np.ndarray]:
     """Responses of the linear full car to the four road displacements.
 
@@ -470,38 +474,53 @@ def full_car_frequency_response(
         Full-car parameters.
     f_Hz : array_like, shape (nf,)
         Frequencies (Hz).
-    controller : {"passive", "skyhook"}
+    controller : {"passive", "skyhook", "lqr"}
         ``"passive"``: nominal springs, no actuator. ``"skyhook"``: springs × active factor and
         F_i = −c_sh·ż_s,i through the first-order actuator lag τ (F = −c_sh·jω·Z_s,i/(1 + jωτ)).
+        ``"lqr"``: springs × active factor and the full-state law
+        u = −K_q (q − Π z_r) − K_v q̇ − K_F F through the lag (τ Ḟ = u − F), Π = K⁻¹ B_r the
+        static displacement on the road (:mod:`evride.control.lqr`), with Π assembled here.
     skyhook_damping_Ns_per_m : float
         c_sh for ``"skyhook"``.
     actuator_time_constant_s : float, optional
         τ of the actuator lag (default ``ActuatorParams().time_constant_s``; pass
         ``params.actuator.time_constant_s``). The theory is linear: the actuator's force,
         slew and power limits are not modelled.
+    lqr_gain : array_like, shape (4, 18), optional
+        K = [K_q, K_v, K_F] on the physical state [q, q̇, F] for ``"lqr"``
+        (:attr:`evride.control.lqr.LqrDesign.gain`).
 
     Returns
     -------
     dict of str to numpy.ndarray, each shape (nf, 4)
         Column j = response to a unit road displacement under wheel j (FL, FR, RL, RR):
         ``a_heave_m_s2``, ``a_pitch_rad_s2``, ``a_roll_rad_s2``, ``travel_{c}_m``,
-        ``force_{c}_N`` (actuator force; zero for passive).
+        ``force_{c}_N`` (actuator force; zero for passive), ``body_{c}_m`` (corner body
+        displacement z_s + x_i θ + y_i φ).
     """
-    if controller not in ("passive", "skyhook"):
+    if controller not in ("passive", "skyhook", "lqr"):
         raise ParameterError(
-            f"controller={controller!r} has no linear theory; allowed: 'passive', 'skyhook'"
+            f"controller={controller!r} has no linear theory; allowed: 'passive', 'skyhook', "
+            "'lqr'"
         )
-    model = full_car_linear_model(susp, active=controller == "skyhook")
+    model = full_car_linear_model(susp, active=controller != "passive")
     s = 2j * np.pi * np.atleast_1d(np.asarray(f_Hz, dtype=float))
     Z = (s[:, None, None] ** 2 * model.M + s[:, None, None] * model.C + model.K).astype(complex)
-    if controller == "skyhook":
-        # Force on the generalised coordinates: B_u·F with F = G(s)·S·q, G = −c_sh s/(1 + τ s).
-        tau = _tau(actuator_time_constant_s)
-        g = -skyhook_damping_Ns_per_m * s / (1.0 + tau * s)
-        Z = Z - g[:, None, None] * (model.B_u @ model.S)[None]
+    if controller == "lqr":
+        Q, force = _lqr_closed_loop(model, s, lqr_gain, _tau(actuator_time_constant_s))
+        body = np.einsum("ik,fkj->fij", model.S, Q)
     else:
-        g = np.zeros_like(s)
-    Q = np.linalg.solve(Z, np.broadcast_to(model.B_r.astype(complex), (Z.shape[0], 7, 4)))
+        if controller == "skyhook":
+            # Force on the generalised coordinates: B_u·F with F = G(s)·S·q,
+            # G = −c_sh s/(1 + τ s).
+            tau = _tau(actuator_time_constant_s)
+            g = -skyhook_damping_Ns_per_m * s / (1.0 + tau * s)
+            Z = Z - g[:, None, None] * (model.B_u @ model.S)[None]
+        else:
+            g = np.zeros_like(s)
+        Q = np.linalg.solve(Z, np.broadcast_to(model.B_r.astype(complex), (Z.shape[0], 7, 4)))
+        body = np.einsum("ik,fkj->fij", model.S, Q)
+        force = g[:, None, None] * body
     acc = s[:, None, None] ** 2 * Q
     out = {
         "a_heave_m_s2": acc[:, 0, :],
@@ -509,11 +528,40 @@ def full_car_frequency_response(
         "a_roll_rad_s2": acc[:, 2, :],
     }
     travel = np.einsum("ik,fkj->fij", model.T, Q)
-    body = np.einsum("ik,fkj->fij", model.S, Q)
     for i, name in enumerate(CORNERS):
         out[f"travel_{name}_m"] = travel[:, i, :]
-        out[f"force_{name}_N"] = g[:, None] * body[:, i, :]
+        out[f"force_{name}_N"] = force[:, i, :]
+    for i, name in enumerate(CORNERS):
+        out[f"body_{name}_m"] = body[:, i, :]
     return out
+
+
+def _lqr_closed_loop(model: LinearFullCar, s: np.ndarray, gain: npt.ArrayLike | None,
+                     tau: float) -> tuple[np.ndarray, np.ndarray]:
+    """Q (nf, 7, 4) and F (nf, 4, 4) of the LQR closed loop per unit road height.
+
+    (s²M + sC + K) Q − B_u F = B_r Z and (1 + τs) F = −K_q (Q − Π Z) − s K_v Q − K_F F,
+    solved together as one 11 × 11 system per frequency.
+    """
+    if gain is None:
+        raise ParameterError("controller='lqr' needs lqr_gain, shape (4, 18)")
+    K = np.asarray(gain, dtype=float)
+    if K.shape != (4, 18) or not np.all(np.isfinite(K)):
+        raise ParameterError(f"lqr_gain of shape {K.shape} must be finite, shape (4, 18)")
+    kq, kv, kf = K[:, :7], K[:, 7:14], K[:, 14:]
+    pi = np.linalg.solve(model.K, model.B_r)
+    nf = s.shape[0]
+    G = np.zeros((nf, 11, 11), dtype=complex)
+    s3 = s[:, None, None]
+    G[:, :7, :7] = s3 ** 2 * model.M + s3 * model.C + model.K
+    G[:, :7, 7:] = -model.B_u
+    G[:, 7:, :7] = kq + s3 * kv
+    G[:, 7:, 7:] = (1.0 + tau * s3) * np.eye(4) + kf
+    rhs = np.zeros((nf, 11, 4), dtype=complex)
+    rhs[:, :7] = model.B_r
+    rhs[:, 7:] = kq @ pi
+    X = np.linalg.solve(G, rhs)
+    return X[:, :7], X[:, 7:]
 
 
 def full_car_stationary_rms(
@@ -530,6 +578,7 @@ def full_car_stationary_rms(
     n0_cycles_per_m: float = ISO8608_N0_CYCLES_PER_M,
     interpolation_spacing_m: float = 0.0,
     points: int = 16385,
+    lqr_gain: npt.ArrayLike | None = None,
 ) -> RmsPrediction:
     """Stationary RMS of the full car on two independent band-limited ISO 8608 tracks.
 
@@ -564,6 +613,8 @@ def full_car_stationary_rms(
         Profile sample spacing for the linear-interpolation transfer (0 = ideal profile).
     points : int
         Quadrature points on the logarithmic frequency grid (odd).
+    lqr_gain : array_like, shape (4, 18), optional
+        K for ``"lqr"`` (see :func:`full_car_frequency_response`).
 
     Returns
     -------
@@ -577,7 +628,8 @@ def full_car_stationary_rms(
     def responses(f: np.ndarray) -> dict[str, np.ndarray]:
         h = full_car_frequency_response(susp, f, controller=controller,
                                         skyhook_damping_Ns_per_m=skyhook_damping_Ns_per_m,
-                                        actuator_time_constant_s=actuator_time_constant_s)
+                                        actuator_time_constant_s=actuator_time_constant_s,
+                                        lqr_gain=lqr_gain)
         lag = np.exp(-2j * np.pi * f * delay_s)
         out = {}
         for name, val in h.items():
@@ -696,9 +748,221 @@ def _periodic_responses(susp: SuspensionParams, m: int, spacing: float, v: float
 
 
 # --------------------------------------------------------------------------------------------
+# LQR: the linear yardstick
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LqrTradeoff:
+    """Stationary performance of the LQR closed loop over a sweep of its acceleration weight.
+
+    Every array has the shape of ``weight_accel`` (n,), except where noted. Expectations over
+    the road (two independent ISO 8608 tracks, rear = front delayed by L/v) at constant
+    speed, exact for the linear model (no force limit, no lift-off), by the frequency
+    integral of :func:`full_car_stationary_rms`.
+
+    Attributes
+    ----------
+    weight_accel : numpy.ndarray
+        q_a of each design (``ControlParams.lqr_weight_accel``).
+    weight_travel, weight_force : float
+        q_δ and q_u, the same for every design.
+    speed_m_per_s : float
+    ride_index_m_s2 : numpy.ndarray
+        RI = sqrt(a_wz² + (0.40·a_wθ)² + (0.63·a_wφ)²) with the analog ISO 2631-1 Wk and We
+        weightings (:func:`evride.comfort.weighting_frequency_response`).
+    a_z_w_rms_m_s2, a_pitch_w_rms_rad_s2, a_roll_w_rms_rad_s2 : numpy.ndarray
+        Its three weighted RMS accelerations.
+    travel_rms_m : numpy.ndarray
+        RMS suspension travel over the four corners, sqrt(mean_i E[δ_i²]).
+    travel_rms_corners_m : numpy.ndarray, shape (n, 4)
+        Per corner (FL, FR, RL, RR).
+    force_rms_N : numpy.ndarray
+        RMS actuator force over the four corners.
+    power_mech_W : numpy.ndarray
+        Mean mechanical actuator power Σ_i E[F_i·δ̇_i] (W; + delivered by the actuators,
+        − absorbed), the kernel's ``actuator_energy_mech_J`` / duration.
+    max_real_eigenvalue : numpy.ndarray
+        max Re λ(A − B K) (1/s) of the closed loop assembled here; < 0: stable.
+    gains : numpy.ndarray, shape (n, 4, 18)
+        The designs' K on the physical state [q, q̇, F].
+    """
+
+    weight_accel: np.ndarray
+    weight_travel: float
+    weight_force: float
+    speed_m_per_s: float
+    ride_index_m_s2: np.ndarray
+    a_z_w_rms_m_s2: np.ndarray
+    a_pitch_w_rms_rad_s2: np.ndarray
+    a_roll_w_rms_rad_s2: np.ndarray
+    travel_rms_m: np.ndarray
+    travel_rms_corners_m: np.ndarray
+    force_rms_N: np.ndarray
+    power_mech_W: np.ndarray
+    max_real_eigenvalue: np.ndarray
+    gains: np.ndarray
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """The (n,) arrays by name (for a table or a plot)."""
+        return {k: getattr(self, k) for k in (
+            "weight_accel", "ride_index_m_s2", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2",
+            "a_roll_w_rms_rad_s2", "travel_rms_m", "force_rms_N", "power_mech_W",
+            "max_real_eigenvalue")}
+
+
+def lqr_closed_loop_matrix(susp: SuspensionParams, gain: npt.ArrayLike,
+                           actuator_time_constant_s: float | None = None) -> np.ndarray:
+    """A − B K (18, 18) of the active car assembled here (state [q, q̇, F], physical).
+
+    Parameters
+    ----------
+    susp : SuspensionParams
+    gain : array_like, shape (4, 18)
+        K on [q, q̇, F].
+    actuator_time_constant_s : float, optional
+        τ (default ``ActuatorParams().time_constant_s``).
+    """
+    model = full_car_linear_model(susp, active=True)
+    tau = _tau(actuator_time_constant_s)
+    K = np.asarray(gain, dtype=float)
+    if K.shape != (4, 18):
+        raise ParameterError(f"gain of shape {K.shape} must be (4, 18)")
+    minv = np.diag(1.0 / np.diag(model.M))
+    A = np.zeros((18, 18))
+    A[:7, 7:14] = np.eye(7)
+    A[7:14, :7] = -minv @ model.K
+    A[7:14, 7:14] = -minv @ model.C
+    A[7:14, 14:] = minv @ model.B_u
+    A[14:, 14:] = -np.eye(4) / tau
+    B = np.zeros((18, 4))
+    B[14:] = np.eye(4) / tau
+    return A - B @ K
+
+
+def lqr_tradeoff_curve(
+    params: Parameters,
+    speed_m_per_s: float,
+    weights: npt.ArrayLike,
+    *,
+    points: int = 8193,
+) -> LqrTradeoff:
+    """The limit of linear full-state control on the configured road at one speed.
+
+    For each acceleration weight q_a in ``weights`` (q_δ = ``params.control.lqr_weight_travel``
+    and q_u = ``params.control.lqr_weight_force`` fixed), the LQR gain of
+    :func:`evride.control.lqr.lqr_design` is closed around the linear full car assembled here
+    and its exact stationary RI, RMS travel, RMS force and mean mechanical actuator power
+    E[Σ F·δ̇] are integrated over the road band of ``params.road`` (ISO class or G_d(n0),
+    n_min … n_max, the profile's linear-interpolation transfer at ``spacing_m``). Sweeping q_a
+    from small to large moves along the trade-off from "little actuation" to "comfort at any
+    travel and force": the curve is what linear control with full information reaches on
+    that road and speed (a yardstick for the fuzzy front; the kernel's LQR matches it within
+    2 %, tests/validation/test_lqr_theory.py, as long as the force limit is not reached).
+
+    Parameters
+    ----------
+    params : Parameters
+        ``suspension``, ``actuator.time_constant_s``, ``control.lqr_weight_travel`` /
+        ``lqr_weight_force``, ``road``.
+    speed_m_per_s : float
+        Constant speed (m/s), > 0.
+    weights : array_like, shape (n,)
+        Acceleration weights q_a (>= 0 each; q_a = 0 needs q_δ > 0).
+    points : int
+        Quadrature points of the logarithmic frequency grid (odd, >= 33).
+
+    Returns
+    -------
+    LqrTradeoff
+
+    Raises
+    ------
+    ParameterError
+        Bad weights (one line), bad speed, or a design that does not stabilise the loop.
+    """
+    from ..comfort import K_PITCH_M_PER_RAD, K_ROLL_M_PER_RAD, weighting_frequency_response
+    from ..control.lqr import lqr_design
+
+    if not isinstance(params, Parameters):
+        raise ParameterError(f"params must be Parameters, got {type(params).__name__}")
+    v = float(speed_m_per_s)
+    _check_speed(v)
+    try:
+        w = np.atleast_1d(np.asarray(weights, dtype=float))
+    except (TypeError, ValueError):
+        raise ParameterError(f"weights={weights!r} must be numbers") from None
+    if w.ndim != 1 or w.size == 0:
+        raise ParameterError(f"weights of shape {w.shape} must be a non-empty 1-D sequence")
+    susp, road, ctrl = params.suspension, params.road, params.control
+    tau = params.actuator.time_constant_s
+    qd, qu = ctrl.lqr_weight_travel, ctrl.lqr_weight_force
+    delay_s = susp.wheelbase_m / v
+    n = w.size
+    res = {k: np.empty(n) for k in ("az", "ap", "ar", "travel", "force", "power", "eig")}
+    corners = np.empty((n, 4))
+    gains = np.empty((n, 4, 18))
+    for j, qa in enumerate(w):
+        design = lqr_design(susp, params.actuator, (float(qa), qd, qu))
+        gains[j] = design.gain
+        res["eig"][j] = float(np.max(np.linalg.eigvals(
+            lqr_closed_loop_matrix(susp, design.gain, tau)).real))
+
+        def integrand(f: np.ndarray, gain: np.ndarray = design.gain) -> dict[str, np.ndarray]:
+            h = full_car_frequency_response(susp, f, controller="lqr", lqr_gain=gain,
+                                            actuator_time_constant_s=tau)
+            lag = np.exp(-2j * np.pi * f * delay_s)
+            tr = {k: (val[:, 0] + val[:, 2] * lag, val[:, 1] + val[:, 3] * lag)
+                  for k, val in h.items()}
+            wk2 = weighting_frequency_response("Wk", f) ** 2
+            we2 = weighting_frequency_response("We", f) ** 2
+
+            def var(key: str) -> np.ndarray:
+                a, b = tr[key]
+                return np.abs(a) ** 2 + np.abs(b) ** 2
+
+            out = {"az": wk2 * var("a_heave_m_s2"), "ap": we2 * var("a_pitch_rad_s2"),
+                   "ar": we2 * var("a_roll_rad_s2")}
+            jw = 2j * np.pi * f
+            for c in CORNERS:
+                out[f"travel_{c}"] = var(f"travel_{c}_m")
+                out[f"force_{c}"] = var(f"force_{c}_N")
+                (fl, fr), (dl, dr) = tr[f"force_{c}_N"], tr[f"travel_{c}_m"]
+                out[f"power_{c}"] = (np.real(fl * np.conj(jw * dl))
+                                     + np.real(fr * np.conj(jw * dr)))
+            return out
+
+        best, _ = _band_moments(integrand, road.effective_gd_n0_m3, v,
+                                road.n_min_cycles_per_m, road.n_max_cycles_per_m, 2.0,
+                                ISO8608_N0_CYCLES_PER_M, road.spacing_m, points)
+        res["az"][j] = np.sqrt(max(best["az"], 0.0))
+        res["ap"][j] = np.sqrt(max(best["ap"], 0.0))
+        res["ar"][j] = np.sqrt(max(best["ar"], 0.0))
+        corners[j] = [np.sqrt(max(best[f"travel_{c}"], 0.0)) for c in CORNERS]
+        res["travel"][j] = np.sqrt(np.mean(corners[j] ** 2))
+        res["force"][j] = np.sqrt(np.mean([max(best[f"force_{c}"], 0.0) for c in CORNERS]))
+        res["power"][j] = sum(best[f"power_{c}"] for c in CORNERS)
+    ri = np.sqrt(res["az"] ** 2 + (K_PITCH_M_PER_RAD * res["ap"]) ** 2
+                 + (K_ROLL_M_PER_RAD * res["ar"]) ** 2)
+    return LqrTradeoff(
+        weight_accel=w.copy(), weight_travel=float(qd), weight_force=float(qu),
+        speed_m_per_s=v, ride_index_m_s2=ri, a_z_w_rms_m_s2=res["az"],
+        a_pitch_w_rms_rad_s2=res["ap"], a_roll_w_rms_rad_s2=res["ar"],
+        travel_rms_m=res["travel"], travel_rms_corners_m=corners, force_rms_N=res["force"],
+        power_mech_W=res["power"], max_real_eigenvalue=res["eig"], gains=gains,
+    )
+
+
+# --------------------------------------------------------------------------------------------
 # Quadrature
 # --------------------------------------------------------------------------------------------
 def _band_integral(responses, gd_n0_m3, v, n_min, n_max, waviness, n0, spacing, points):
+    best, err = _band_moments(responses, gd_n0_m3, v, n_min, n_max, waviness, n0, spacing,
+                              points)
+    rms = {name: float(np.sqrt(max(val, 0.0))) for name, val in best.items()}
+    return RmsPrediction(rms, err, "frequency-integral")
+
+
+def _band_moments(responses, gd_n0_m3, v, n_min, n_max, waviness, n0, spacing, points):
+    """∫ responses(f)[name]·G_z(f) df over the band (signed; Richardson-extrapolated)."""
     _check_speed(v)
     if not 0 < n_min < n_max:
         raise ParameterError(
@@ -714,16 +978,16 @@ def _band_integral(responses, gd_n0_m3, v, n_min, n_max, waviness, n0, spacing, 
                                         n0_cycles_per_m=n0) * f  # df = f du
     if spacing > 0:
         weight = weight * np.sinc(f / v * spacing) ** 4  # amplitude sinc² → power sinc⁴
-    rms, err = {}, {}
+    out, err = {}, {}
     for name, mag2 in responses(f).items():
         g = mag2 * weight
         fine = np.trapezoid(g, u)
         coarse = np.trapezoid(g[::2], u[::2])
         # Trapezoid error ∝ h²: E_fine ≈ (coarse − fine)/3; report the Richardson value.
         best = fine + (fine - coarse) / 3.0
-        rms[name] = float(np.sqrt(max(best, 0.0)))
-        err[name] = float(abs(fine - coarse) / 3.0 / best) if best > 0 else 0.0
-    return RmsPrediction(rms, err, "frequency-integral")
+        out[name] = float(best)
+        err[name] = float(abs(fine - coarse) / 3.0 / abs(best)) if best != 0 else 0.0
+    return out, err
 
 
 def _check_speed(v: float) -> None:
