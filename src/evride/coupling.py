@@ -28,13 +28,13 @@ The traction power is the same for every candidate (the suspension does not chan
 longitudinal demand); only the actuator term differs. The aux load is added exactly once here
 (:func:`~evride.powertrain.simulate_battery` takes the terminal power as given).
 
-Where a thermal model goes: between the pack and the fade. The pack now runs at the fixed
-``params.battery.temperature_C``, and :func:`~evride.powertrain.capacity_fade` takes that
-temperature by default. A lumped thermal model would take the pack's I²R heat per interval from
-the :class:`~evride.powertrain.BatteryTrace` (and feed the cell temperature back into the
-pack's tables if they should follow it), and pass the cycle's cell temperature to
-``capacity_fade(..., temperature_K=...)``; its metrics join the dict returned by
-:func:`couple`.
+The thermal model (``params.thermal.enabled``, :mod:`evride.powertrain.thermal`, docs/thermal.md)
+steps inside the pack's loop at the cycle step: the pack tables at the cell temperature, the
+I²R heat, the heat to the ambient and the liquid loop (whose electric power the pack also
+supplies), then the fade with the throughput-weighted Arrhenius temperature of the cycle
+(:func:`~evride.powertrain.aging.arrhenius_temperature_K`). Its metrics (:data:`THERMAL_KEYS`)
+join the dict. With the model off (the ``paper`` set) the pack runs at the fixed
+``params.battery.temperature_C`` and every number is what it was before the model existed.
 """
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ if TYPE_CHECKING:  # the powertrain (scipy) is imported when a chain runs, not o
 __all__ = [
     "METRIC_KEYS",
     "RIDE_ONLY_KEYS",
+    "THERMAL_KEYS",
     "battery_demand",
     "candidate_metrics",
     "couple",
@@ -73,6 +74,31 @@ METRIC_KEYS = (
 #: RideMetrics fields carried into the metric dict besides
 #: :data:`evride.suspension.METRIC_KEYS` (which are all carried).
 RIDE_ONLY_KEYS = ("divergence_time_s",)
+
+
+#: metric keys added by the thermal model (only when ``params.thermal.enabled``)
+THERMAL_KEYS = (
+    "cell_temperature_start_c", "cell_temperature_end_c", "cell_temperature_max_c",
+    "cell_temperature_mean_c", "cell_temperature_fade_c", "heat_generated_kwh",
+    "heat_to_ambient_kwh", "heat_cooled_kwh", "cooling_electric_energy_kwh",
+)
+
+
+def thermal_metrics(bt: Any, fade_temperature_K: np.ndarray) -> dict[str, np.ndarray]:
+    """The :data:`THERMAL_KEYS` of a :class:`~evride.powertrain.BatteryTrace` (P,)."""
+    dt = bt.dt_s
+    temp = bt.temperature_C
+    return {
+        "cell_temperature_start_c": temp[:, 0].copy(),
+        "cell_temperature_end_c": temp[:, -1].copy(),
+        "cell_temperature_max_c": temp.max(axis=1),
+        "cell_temperature_mean_c": (temp[:, :-1] * dt).sum(axis=1) / dt.sum(),
+        "cell_temperature_fade_c": np.asarray(fade_temperature_K, dtype=float) - 273.15,
+        "heat_generated_kwh": (bt.heat_W * dt).sum(axis=1) / 3.6e6,
+        "heat_to_ambient_kwh": (bt.heat_to_ambient_W * dt).sum(axis=1) / 3.6e6,
+        "heat_cooled_kwh": (bt.heat_cooled_W * dt).sum(axis=1) / 3.6e6,
+        "cooling_electric_energy_kwh": (bt.cooling_power_W * dt).sum(axis=1) / 3.6e6,
+    }
 
 
 def ride_metrics_dict(ride: Any) -> dict[str, np.ndarray]:
@@ -142,7 +168,8 @@ def battery_demand(traction: TractionTrace, actuator_power_W: np.ndarray | None,
 
 def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params: Parameters,
            cycle: DriveCycle, *, soc_init: float | np.ndarray | None = None,
-           ride: Any = None) -> tuple[DriveResult, dict[str, np.ndarray]]:
+           ride: Any = None, temperature_C: float | np.ndarray | None = None,
+           ) -> tuple[DriveResult, dict[str, np.ndarray]]:
     """Battery and fade of P candidates: the chain of this module's docstring.
 
     Parameters
@@ -163,6 +190,8 @@ def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params:
     ride : RideMetrics or mapping, optional
         Ride metrics of the same P candidates; their keys (:func:`ride_metrics_dict`) are
         added to the metrics, with ``diverged`` False where the ride does not report it.
+    temperature_C : float or numpy.ndarray of shape (P,), optional
+        Initial cell temperature (thermal model on); default from ``params.thermal``.
 
     Returns
     -------
@@ -173,7 +202,7 @@ def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params:
         ``soc_end``, ``ah_throughput``, ``q_loss_pct``, ``battery_energy_*``,
         ``net_battery_energy_kwh``, ``wh_per_km``, ``distance_km``, ``duration_s``,
         ``max_speed_kmh``) and the powertrain extras; with ``ride``, the ride keys and
-        ``diverged`` too.
+        ``diverged`` too; with the thermal model, :data:`THERMAL_KEYS`.
 
     Raises
     ------
@@ -186,10 +215,24 @@ def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params:
     from .powertrain.drive import DriveResult
 
     power = battery_demand(traction, actuator_power_W, params)
-    bt = simulate_battery(power, traction.dt_s, params, soc_init=soc_init)
-    q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params, c_rate=bt.mean_c_rate))
+    if not params.thermal.enabled:
+        bt = simulate_battery(power, traction.dt_s, params, soc_init=soc_init)
+        q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params,
+                                        c_rate=bt.mean_c_rate))
+        extra: dict[str, np.ndarray] = {}
+    else:
+        from .powertrain.aging import arrhenius_temperature_K
+
+        bt = simulate_battery(power, traction.dt_s, params, soc_init=soc_init,
+                              temperature_C=temperature_C)
+        t_fade = arrhenius_temperature_K(bt.temperature_C[:, :-1], np.abs(bt.current_A) * bt.dt_s,
+                                         params, bt.mean_c_rate)
+        q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params,
+                                        temperature_K=t_fade, c_rate=bt.mean_c_rate))
+        extra = thermal_metrics(bt, t_fade)
     drive = DriveResult(cycle=cycle, params=params, traction=traction, battery=bt, q_loss_pct=q)
     metrics = {k: np.asarray(v, dtype=float) for k, v in drive.metrics_arrays().items()}
+    metrics.update(extra)
     if ride is not None:
         ride_m = ride_metrics_dict(ride)
         n = drive.n_candidates

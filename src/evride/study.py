@@ -503,6 +503,7 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
     import pandas as pd
 
     from .control import fuzzy
+    from .lifetime import km_to_80pct_soh
     from .objective import objective_terms
     from .optimize import StudyEvaluator
     from .powertrain import traction_power
@@ -546,6 +547,7 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
                          genes=best_genes if tuned else None, seed=seed)
         result = sim.run()
         metrics = _floats(result.metrics)
+        metrics["km_to_80pct_soh"] = km_to_80pct_soh(params, cycle, result)  # evride.lifetime
         terms = objective_terms({k: np.atleast_1d(v) for k, v in result.metrics.items()},
                                 reference, params.objective)
         runs[key] = {"controller": controller, "metrics": metrics, "objective": _floats(terms)}

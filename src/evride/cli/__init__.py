@@ -17,7 +17,7 @@ from ..errors import EvrideError
 
 # order = order in --help
 _COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "reproduce", "report", "sweep",
-             "config")
+             "lifetime", "config")
 
 
 class _Parser(argparse.ArgumentParser):

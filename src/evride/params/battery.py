@@ -114,3 +114,134 @@ class AgingParams:
         check_range(self, "soc_0", 0.0, 1.0)
         check_range(self, "soc_min_clamp", 0.0, 1.0)
         check_range(self, "ratio_r", 0.0, 1.0)
+
+
+#: ADVISOR ``ESS_LI7_temp.m`` thermal fields (per 3-cell module), and the two thermal
+#: resistances its own formulas give (air velocity 0.07/12/(1.16·0.0011) = 4.57 m/s,
+#: h = 30·(v/5)^0.8 = 27.93 W/m²K key on, 4 W/m²K key off, case 1 mm at 15 W/mK, 0.032 m²).
+ADVISOR_LI7_THERMAL: dict[str, float] = {
+    "ess_mod_cp": 795.0,                       # J/kgK, average heat capacity of a module
+    "ess_module_mass": 0.37824 * 3,            # kg, one 3-cell module
+    "ess_set_tmp": 35.0,                       # °C, thermostat: cooling comes on
+    "ess_mod_sarea": 0.032,                    # m², module surface exposed to the coolant
+    "ess_th_res_on": 1.121139474151074,        # K/W, module, key on (forced air)
+    "ess_th_res_off": 7.814583333333333,       # K/W, module, key off (cold soak)
+    "cells_per_module": 3.0,                   # the file multiplies the cell values by 3
+}
+
+
+@dataclass(frozen=True)
+class ThermalParams:
+    """Lumped pack thermal model (docs/thermal.md). SI units, temperatures in °C.
+
+    One thermal mass for the whole pack, heated by I²R (plus, optionally, the reversible
+    entropic heat), exchanging heat with the ambient through a conductance, and an optional
+    liquid-cooling loop with a set-point and a maximum cooling power whose electric power
+    (cooling power / COP) the battery supplies. The pack tables (V_oc, R, capacity, coulombic
+    efficiency) and the fade's Arrhenius term follow the cell temperature.
+
+    Sources: ADVISOR 2003 ``ESS_LI7_temp.m`` (NREL, V. Johnson 2000; the pack's own cell
+    file) for the mass, heat capacity, thermal resistances and the set-point
+    (:data:`ADVISOR_LI7_THERMAL`); the cooling power and COP and the entropic coefficient are
+    not in that file (see each attribute).
+
+    Attributes
+    ----------
+    enabled : bool
+        False (the ``paper`` set): the pack stays at ``BatteryParams.temperature_C`` and
+        nothing below is used; results are bit for bit those without a thermal model.
+    ambient_C : float
+        Ambient temperature (°C), in [``ambient_min_C``, ``ambient_max_C``].
+    ambient_min_C, ambient_max_C : float
+        Accepted ambient range (−20 … 45 °C). ADVISOR's tables cover 0–41 °C; outside it the
+        cell temperature is clamped to the table ends *for the tables only* (R, V_oc,
+        capacity are held at the 0 °C or 41 °C row; the Arrhenius term uses the true
+        temperature), so the range stops 20 K below the coldest measured row.
+    start_at_ambient : bool
+        The cell starts at ``ambient_C`` (True) or at ``initial_temperature_C``.
+    initial_temperature_C : float
+        Initial cell temperature when ``start_at_ambient`` is False.
+    module_mass_kg : float
+        ADVISOR ``ess_module_mass`` = 0.37824·3 kg (3-cell module). The pack mass is scaled
+        as ADVISOR's ``ess_mass_scale_fun`` with its coefficients [1 0 1 0]:
+        n_modules · ``capacity_scale`` · module mass (306 kg for the paper's 114S pack).
+    cells_per_module : int
+        3 (``ESS_LI7_temp.m`` multiplies the cell values by 3); n_modules = n_series / 3.
+    specific_heat_J_per_kgK : float
+        ADVISOR ``ess_mod_cp`` = 795 J/(kg·K).
+    module_thermal_resistance_on_K_per_W : float
+        ADVISOR ``ess_th_res_on`` (1.121 K/W): module to coolant air, vehicle on (driving and
+        charging).
+    module_thermal_resistance_off_K_per_W : float
+        ADVISOR ``ess_th_res_off`` (7.815 K/W): natural convection, vehicle off (rests).
+    area_scale_exponent : float
+        The module's cooled surface scales with ``capacity_scale`` to this power (2/3: a
+        cell ``capacity_scale`` times larger by volume, geometrically similar). ADVISOR's file
+        does not scale the thermal resistance (exponent 0); 1 would be area ∝ capacity.
+        Pack conductance h·A = n_modules · capacity_scale^exponent / R_module.
+    entropic_heat : bool
+        Add the reversible heat −I·T·dU/dT (Bernardi 1985; I > 0 discharging). Off.
+    entropic_coefficient_V_per_K : float
+        dU_oc/dT per cell (−0.1 mV/K): a representative value inside the −0.4…+0.2 mV/K
+        range of Viswanathan et al. 2010 (J. Power Sources 195, 3720–3729); the ADVISOR file
+        has no entropic data (its 0/25/41 °C V_oc rows are separate tests, not dU/dT).
+    cooling : bool
+        Liquid-cooling loop present (True).
+    cooling_setpoint_C : float
+        The loop removes heat so that the cell does not exceed this (35 °C: ADVISOR
+        ``ess_set_tmp``, the thermostat at which its cooling comes on).
+    cooling_max_power_W : float
+        Maximum heat the loop removes (3 kW, UNCONFIRMED assumption: not in the ADVISOR
+        file; order of a compact EV chiller for a 20 kWh pack).
+    cooling_cop : float
+        Coefficient of performance: electric power = cooling power / COP (2.5, UNCONFIRMED
+        assumption typical of a vapour-compression chiller at these temperatures). The
+        battery supplies it (while charging, through the charger's DC bus: the net battery
+        power is −P_charge + P_cool,el).
+    """
+
+    enabled: bool = False
+    ambient_C: float = 25.0
+    ambient_min_C: float = -20.0
+    ambient_max_C: float = 45.0
+    start_at_ambient: bool = True
+    initial_temperature_C: float = 25.0
+    module_mass_kg: float = ADVISOR_LI7_THERMAL["ess_module_mass"]
+    cells_per_module: int = 3
+    specific_heat_J_per_kgK: float = ADVISOR_LI7_THERMAL["ess_mod_cp"]
+    module_thermal_resistance_on_K_per_W: float = ADVISOR_LI7_THERMAL["ess_th_res_on"]
+    module_thermal_resistance_off_K_per_W: float = ADVISOR_LI7_THERMAL["ess_th_res_off"]
+    area_scale_exponent: float = 2.0 / 3.0
+    entropic_heat: bool = False
+    entropic_coefficient_V_per_K: float = -1.0e-4
+    cooling: bool = True
+    cooling_setpoint_C: float = ADVISOR_LI7_THERMAL["ess_set_tmp"]
+    cooling_max_power_W: float = 3000.0
+    cooling_cop: float = 2.5
+
+    def __post_init__(self) -> None:
+        from ..errors import ParameterError
+
+        for name in ("enabled", "start_at_ambient", "entropic_heat", "cooling"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"ThermalParams.{name}={getattr(self, name)!r} must be "
+                                     "true or false")
+        if not isinstance(self.cells_per_module, int) or isinstance(self.cells_per_module, bool) \
+                or self.cells_per_module < 1:
+            raise ParameterError(f"ThermalParams.cells_per_module={self.cells_per_module!r} "
+                                 "must be an integer >= 1")
+        check_range(self, "ambient_min_C", -273.15, 200.0, lo_open=True)
+        check_range(self, "ambient_max_C", self.ambient_min_C, 200.0)
+        check_range(self, "initial_temperature_C", -273.15, 200.0, lo_open=True)
+        if not self.ambient_min_C <= self.ambient_C <= self.ambient_max_C:
+            raise ParameterError(
+                f"ThermalParams.ambient_C={self.ambient_C!r} °C is outside the accepted range "
+                f"[{self.ambient_min_C}, {self.ambient_max_C}] °C (ADVISOR's cell tables cover "
+                "0-41 °C; see docs/thermal.md)")
+        check_positive(self, "module_mass_kg", "specific_heat_J_per_kgK",
+                       "module_thermal_resistance_on_K_per_W",
+                       "module_thermal_resistance_off_K_per_W", "cooling_cop")
+        check_range(self, "area_scale_exponent", 0.0, 1.0)
+        check_range(self, "entropic_coefficient_V_per_K", -0.01, 0.01)
+        check_range(self, "cooling_setpoint_C", -50.0, 100.0)
+        check_nonnegative(self, "cooling_max_power_W")

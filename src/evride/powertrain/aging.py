@@ -21,6 +21,14 @@ Because z < 1 the fade is not additive over cycles: the loss after n identical c
 Q_loss(n·Ah_cycle), not n·Q_loss(Ah_cycle) (:func:`project_fade`). A single-cycle value
 (:func:`capacity_fade` on one cycle's throughput) is a relative stress index, suitable as a GA
 objective term, not a lifetime prediction.
+
+With the lumped thermal model (:mod:`.thermal`) the cell temperature changes along a cycle;
+the fade of the cycle uses the throughput-weighted Arrhenius temperature
+(:func:`arrhenius_temperature_K`): the T whose exp(−E_a/(R_g·T)) is the mean of
+exp(−E_a/(R_g·T_k)) weighted by |I_k|·Δt_k, so that every ampere-hour ages the cell at the
+temperature it passed at. Under changing stress the cumulative loss follows the law's own
+throughput form by equivalent throughput (:func:`accumulate_fade`): the throughput that gives
+the present loss at the new stress, plus the new throughput.
 """
 
 from __future__ import annotations
@@ -37,8 +45,13 @@ __all__ = [
     "GAS_CONSTANT_J_PER_MOL_K",
     "WANG2011",
     "FadeInputs",
+    "accumulate_fade",
+    "activation_energy_J_per_mol",
+    "arrhenius_temperature_K",
     "capacity_fade",
+    "equivalent_throughput",
     "project_fade",
+    "throughput_exponent",
 ]
 
 #: universal gas constant R_g (J/(mol·K)), as in both source implementations
@@ -188,3 +201,87 @@ def project_fade(per_cycle: FadeInputs | BatteryTrace, n_cycles: float | np.ndar
         raise ParameterError(f"project_fade: n_cycles={n_cycles!r} must be finite and >= 0")
     return capacity_fade(n * np.asarray(fi.ah_throughput_pack, dtype=float), fi.soc_min, params,
                          fi.temperature_K, fi.c_rate)
+
+
+def throughput_exponent(params: Parameters) -> float:
+    """The throughput exponent z of the selected model (Ah^z)."""
+    if params.aging.model == "cordoba2015":
+        return float(params.aging.throughput_exponent)
+    return float(WANG2011["throughput_exponent"])
+
+
+def activation_energy_J_per_mol(params: Parameters,
+                                c_rate: float | np.ndarray | None = None) -> np.ndarray:
+    """E_a of the selected model (J/mol); ``wang2011`` needs the C-rate (clamped as there)."""
+    if params.aging.model == "cordoba2015":
+        return np.asarray(params.aging.activation_energy_J_per_mol, dtype=float)
+    if c_rate is None:
+        raise ParameterError("activation_energy_J_per_mol: model 'wang2011' needs c_rate")
+    w = WANG2011
+    c = np.clip(np.asarray(c_rate, dtype=float), w["c_rate_min"], w["c_rate_max"])
+    return w["activation_energy_J_per_mol"] - w["activation_energy_per_c_rate"] * c
+
+
+def arrhenius_temperature_K(temperature_C: np.ndarray, weight: np.ndarray, params: Parameters,
+                            c_rate: float | np.ndarray | None = None) -> np.ndarray:
+    """Throughput-weighted Arrhenius temperature (K) per candidate.
+
+    Parameters
+    ----------
+    temperature_C : numpy.ndarray, shape (P, M)
+        Cell temperature of each interval (°C; the start-of-interval value the pack used).
+    weight : numpy.ndarray, shape (P, M)
+        |I|·Δt of each interval (any unit); a candidate with no throughput gets the
+        time-mean temperature.
+    params : Parameters
+        For E_a.
+    c_rate : float or numpy.ndarray (P,), optional
+        For ``wang2011``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (P,)
+        T_eff with exp(−E_a/(R_g·T_eff)) = Σ w·exp(−E_a/(R_g·T)) / Σ w.
+    """
+    t_k = np.atleast_2d(np.asarray(temperature_C, dtype=float)) + 273.15
+    w = np.atleast_2d(np.asarray(weight, dtype=float))
+    e_a = np.atleast_1d(activation_energy_J_per_mol(params, c_rate))[:, None] \
+        * np.ones((t_k.shape[0], 1))
+    r_g = GAS_CONSTANT_J_PER_MOL_K
+    # relative to the hottest interval: no underflow for any realistic temperature
+    t_ref = t_k.max(axis=1, keepdims=True)
+    rel = np.exp(-e_a / r_g * (1.0 / t_k - 1.0 / t_ref))
+    wsum = w.sum(axis=1)
+    mean_rel = np.where(wsum > 0, (w * rel).sum(axis=1) / np.where(wsum > 0, wsum, 1.0),
+                        rel.mean(axis=1))
+    inv_t = 1.0 / t_ref[:, 0] - np.log(mean_rel) * r_g / e_a[:, 0]
+    return 1.0 / inv_t
+
+
+def equivalent_throughput(q_loss_pct: float | np.ndarray, soc_min: float | np.ndarray,
+                          params: Parameters, temperature_K: float | np.ndarray | None = None,
+                          c_rate: float | np.ndarray | None = None) -> np.ndarray:
+    """Pack throughput (Ah) that gives ``q_loss_pct`` under the given stress (inverse law).
+
+    Since Q_loss = k·Ah^z for fixed stress, Ah = (Q_loss / Q_loss(1 Ah))^(1/z).
+    """
+    q = np.asarray(q_loss_pct, dtype=float)
+    if not np.all(np.isfinite(q)) or np.any(q < 0):
+        raise ParameterError(f"equivalent_throughput: q_loss_pct={q_loss_pct!r} must be >= 0")
+    q1 = capacity_fade(1.0, soc_min, params, temperature_K, c_rate)
+    return (q / q1) ** (1.0 / throughput_exponent(params))
+
+
+def accumulate_fade(q_prev_pct: float | np.ndarray, ah_pack: float | np.ndarray,
+                    soc_min: float | np.ndarray, params: Parameters,
+                    temperature_K: float | np.ndarray | None = None,
+                    c_rate: float | np.ndarray | None = None) -> np.ndarray:
+    """Loss (%) after ``ah_pack`` more throughput under the given stress, from ``q_prev_pct``.
+
+    The law's own cumulative throughput form: Q = Q_law(Ah_eq + ΔAh) with Ah_eq the
+    :func:`equivalent_throughput` of the present loss at this stress. For constant stress it
+    is exactly ``capacity_fade`` of the summed throughput (not a sum of per-cycle losses).
+    """
+    ah_eq = equivalent_throughput(q_prev_pct, soc_min, params, temperature_K, c_rate)
+    return capacity_fade(ah_eq + np.asarray(ah_pack, dtype=float), soc_min, params,
+                         temperature_K, c_rate)

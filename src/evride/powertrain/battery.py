@@ -4,8 +4,11 @@ The pack is an ideal source V_oc(SOC, T) in series with a resistance R(SOC, T), 
 discharge and charge resistances (docs/model_facts.md §4). Per-cell table values are scaled to the
 pack as ADVISOR does: V_oc × n_series, R × n_series / capacity_scale, capacity
 7.035 Ah × capacity_scale (at 25 °C; the C/3 capacity and the coulombic efficiency are
-interpolated in temperature too). The temperature is fixed (``BatteryParams.temperature_C``);
-the tables are linear in T between their 0/25/41 °C rows and linear in SOC.
+interpolated in temperature too). The temperature is fixed (``BatteryParams.temperature_C``)
+unless the lumped thermal model is on (``ThermalParams.enabled``, :mod:`.thermal`): then every
+table is evaluated at the evolving cell temperature of the interval's start, clamped to the
+table's 0–41 °C for the lookup; the tables are linear in T between their 0/25/41 °C rows and
+linear in SOC.
 
 For a terminal power request P the current is the smaller root of P = V_oc·I − R·I²,
 
@@ -31,6 +34,7 @@ from numba import njit
 from ..errors import ParameterError
 from ..params import BatteryParams, Parameters
 from ._data import read_reference_csv
+from .thermal import KELVIN, cooling_heat, pack_thermal
 
 __all__ = [
     "BATTERY_FLAGS",
@@ -244,6 +248,142 @@ def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pr
             soc_out[p, k + 1] = soc
 
 
+
+# ---------------------------------------------------------------------------------------------
+# The pack with the lumped thermal model. The current solve is the one of _rint_kernel (same
+# operations in the same order); _rint_kernel itself is left untouched so that runs with the
+# thermal model off stay bit for bit what they were.
+@njit(cache=True)
+def _rint_solve(req, soc, voc, rdis, rchg, dtk, cap_As, eta_c,  # pragma: no cover
+                p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi):
+    flag = 0
+    if req >= 0.0:
+        r = rdis
+        pw = req
+        if pw > p_dis_max:
+            pw = p_dis_max
+            flag |= 1
+        if voc <= v_min:
+            p_cap = 0.0
+            cap_bit = 4
+        elif v_min >= 0.5 * voc:
+            p_cap = v_min * (voc - v_min) / r
+            cap_bit = 4
+        else:
+            p_cap = voc * voc / (4.0 * r)
+            cap_bit = 2
+        if pw > p_cap:
+            pw = p_cap
+            flag |= cap_bit
+        disc = voc * voc - 4.0 * r * pw
+        if disc < 0.0:
+            disc = 0.0
+        cur = 2.0 * pw / (voc + np.sqrt(disc))
+        i_soc = (soc - soc_lo) * cap_As / dtk
+        if i_soc < 0.0:
+            i_soc = 0.0
+        if cur > i_soc:
+            cur = i_soc
+            pw = voc * cur - r * cur * cur
+            flag |= 32
+    else:
+        r = rchg
+        pw = req
+        if -pw > p_chg_max:
+            pw = -p_chg_max
+            flag |= 8
+        cur = 2.0 * pw / (voc + np.sqrt(voc * voc - 4.0 * r * pw))
+        i_v = (v_max - voc) / r
+        if i_v < 0.0:
+            i_v = 0.0
+        if -cur > i_v:
+            cur = -i_v
+            pw = voc * cur - r * cur * cur
+            flag |= 16
+        i_soc = (soc_hi - soc) * cap_As / (eta_c * dtk)
+        if i_soc < 0.0:
+            i_soc = 0.0
+        if -cur > i_soc:
+            cur = -i_soc
+            pw = voc * cur - r * cur * cur
+            flag |= 64
+    return cur, pw, r, flag
+
+
+@njit(cache=True)
+def _row_weight(t_bp, t_c):  # pragma: no cover
+    """Index j and weight w of t_c between rows j and j+1 (clamped to the table ends)."""
+    n = t_bp.shape[0]
+    if t_c <= t_bp[0]:
+        return 0, 0.0
+    if t_c >= t_bp[n - 1]:
+        return n - 2, 1.0
+    j = 0
+    while t_bp[j + 1] < t_c:
+        j += 1
+    return j, (t_c - t_bp[j]) / (t_bp[j + 1] - t_bp[j])
+
+
+@njit(cache=True)
+def _rint_thermal_kernel(power_req, dt, soc0, temp0, t_bp, soc_bp, voc2, rdis2,  # pragma: no cover
+                         rchg2, cap_As_t, eta_t, p_dis_max, p_chg_max, v_min, v_max, soc_lo,
+                         soc_hi, soc_stop, amb, cond, cool_on, heat_cap, setpoint_c, q_max,
+                         cop, dudt, soc_out, i_out, v_out, p_out, voc_out, r_out, flags_out,
+                         temp_out, qgen_out, qamb_out, qcool_out, pcool_out, n_done):
+    n_cand, n_int = power_req.shape
+    for p in range(n_cand):
+        soc = soc0[p]
+        tc = temp0[p]
+        soc_out[p, 0] = soc
+        temp_out[p, 0] = tc
+        n_done[p] = n_int
+        for k in range(n_int):
+            j, w = _row_weight(t_bp, tc)
+            voc = (1.0 - w) * np.interp(soc, soc_bp, voc2[j]) + w * np.interp(soc, soc_bp,
+                                                                               voc2[j + 1])
+            rd = (1.0 - w) * np.interp(soc, soc_bp, rdis2[j]) + w * np.interp(soc, soc_bp,
+                                                                              rdis2[j + 1])
+            rc = (1.0 - w) * np.interp(soc, soc_bp, rchg2[j]) + w * np.interp(soc, soc_bp,
+                                                                              rchg2[j + 1])
+            cap_As = (1.0 - w) * cap_As_t[j] + w * cap_As_t[j + 1]
+            eta_c = (1.0 - w) * eta_t[j] + w * eta_t[j + 1]
+            t_k = tc + 273.15
+            q_amb = cond[k] * (tc - amb[k])
+            req = power_req[p, k]
+            cur, pw, r, flag = _rint_solve(req, soc, voc, rd, rc, dt[k], cap_As, eta_c,
+                                           p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi)
+            q_gen = cur * cur * r - cur * t_k * dudt
+            q_cool = 0.0
+            if cool_on[k]:
+                q_cool = cooling_heat(tc, q_gen, q_amb, heat_cap, dt[k], setpoint_c, q_max)
+                if q_cool > 0.0:
+                    # the loop's electric power is one more load on the pack: solve again
+                    cur, pw, r, flag = _rint_solve(req + q_cool / cop, soc, voc, rd, rc,
+                                                   dt[k], cap_As, eta_c, p_dis_max, p_chg_max,
+                                                   v_min, v_max, soc_lo, soc_hi)
+                    q_gen = cur * cur * r - cur * t_k * dudt
+            if cur >= 0.0:
+                soc = soc - cur * dt[k] / cap_As
+            else:
+                soc = soc - eta_c * cur * dt[k] / cap_As
+            tc = tc + dt[k] * (q_gen - q_amb - q_cool) / heat_cap
+            i_out[p, k] = cur
+            v_out[p, k] = voc - cur * r
+            p_out[p, k] = pw
+            voc_out[p, k] = voc
+            r_out[p, k] = r
+            flags_out[p, k] = flag
+            soc_out[p, k + 1] = soc
+            temp_out[p, k + 1] = tc
+            qgen_out[p, k] = q_gen
+            qamb_out[p, k] = q_amb
+            qcool_out[p, k] = q_cool
+            pcool_out[p, k] = q_cool / cop
+            if soc >= soc_stop:
+                n_done[p] = k + 1
+                break
+
+
 @dataclass(frozen=True, eq=False)
 class BatteryTrace:
     """Result of :func:`simulate_battery`; every array has a leading candidate axis P.
@@ -271,7 +411,15 @@ class BatteryTrace:
     soc_min : numpy.ndarray, shape (P,)
         Minimum SOC over the trace.
     tables : PackTables
-        Pack tables used.
+        Pack tables used (at ``BatteryParams.temperature_C``; with the thermal model the
+        kernel evaluates them at the cell temperature).
+    temperature_C : numpy.ndarray, shape (P, N), or None
+        Cell temperature at the interval ends (thermal model on), else None.
+    heat_W, heat_to_ambient_W, heat_cooled_W, cooling_power_W : numpy.ndarray (P, N−1) or None
+        Heat generated (I²R, + entropic), heat to the ambient, heat removed by the cooling
+        loop, and the loop's electric power (included in ``power_W``); thermal model only.
+    heat_capacity_J_per_K : float or None
+        Pack heat capacity of the thermal model.
     """
 
     dt_s: np.ndarray
@@ -288,6 +436,17 @@ class BatteryTrace:
     energy_in_kWh: np.ndarray
     soc_min: np.ndarray
     tables: PackTables
+    temperature_C: np.ndarray | None = None
+    heat_W: np.ndarray | None = None
+    heat_to_ambient_W: np.ndarray | None = None
+    heat_cooled_W: np.ndarray | None = None
+    cooling_power_W: np.ndarray | None = None
+    heat_capacity_J_per_K: float | None = None
+
+    @property
+    def thermal(self) -> bool:
+        """Whether the lumped thermal model ran."""
+        return self.temperature_C is not None
 
     @property
     def n_candidates(self) -> int:
@@ -349,7 +508,10 @@ def _battery_params(params: Parameters | BatteryParams) -> BatteryParams:
 
 
 def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters | BatteryParams,
-                     soc_init: float | np.ndarray | None = None) -> BatteryTrace:
+                     soc_init: float | np.ndarray | None = None, *,
+                     temperature_C: float | np.ndarray | None = None,
+                     ambient_C: float | np.ndarray | None = None,
+                     key_on: bool | np.ndarray = True) -> BatteryTrace:
     """Advance the RINT pack through a terminal power request.
 
     Parameters
@@ -363,6 +525,14 @@ def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters |
         Pack parameters (``params.battery`` is used when a full set is given).
     soc_init : float or numpy.ndarray of shape (P,), optional
         Initial SOC; default ``battery.soc_init``. Must lie in [soc_min, soc_max].
+    temperature_C : float or numpy.ndarray of shape (P,), optional
+        Initial cell temperature (°C) when the thermal model is on (``params`` a full
+        :class:`~evride.params.Parameters` with ``thermal.enabled``); default the ambient
+        (``thermal.start_at_ambient``) or ``thermal.initial_temperature_C``. Ignored otherwise.
+    ambient_C : float or numpy.ndarray of shape (N−1,), optional
+        Ambient per interval (thermal model); default ``thermal.ambient_C``.
+    key_on : bool or numpy.ndarray of bool (N−1,)
+        Vehicle on (conductance "on", cooling loop running) or off (thermal model).
 
     Returns
     -------
@@ -380,6 +550,12 @@ def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters |
     V_oc and R are taken at the SOC at the start of each interval (explicit step, as ADVISOR
     at its 1 s step). The terminal energy ∫V·I dt equals ∫P dt exactly since V·I =
     V_oc·I − R·I² = P for the delivered power.
+
+    With the thermal model (:mod:`evride.powertrain.thermal`) the cell temperature steps in
+    the same loop: the tables at the start-of-interval temperature, the I²R heat of the
+    interval, the cooling loop's electric power added to the interval's request (the current
+    is solved again with it), then the temperature update. With ``thermal.enabled`` false the
+    compiled loop is the one without temperature, unchanged.
     """
     bp = _battery_params(params)
     pw = np.asarray(power_W, dtype=float)
@@ -410,6 +586,8 @@ def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters |
             f"[soc_min={bp.soc_min}, soc_max={bp.soc_max}]"
         )
     s0 = np.broadcast_to(s_in, (n_cand,)).copy()
+    if isinstance(params, Parameters) and params.thermal.enabled:
+        return _simulate_thermal_battery(pw, dt, params, s0, temperature_C, ambient_C, key_on)
     tab = pack_tables(bp)
     soc = np.empty((n_cand, n_int + 1))
     cur = np.empty((n_cand, n_int))
@@ -438,4 +616,107 @@ def simulate_battery(power_W: np.ndarray, dt_s: np.ndarray, params: Parameters |
         energy_in_kWh=(np.maximum(-pout, 0.0) * dt).sum(axis=1) / 3.6e6,
         soc_min=soc.min(axis=1),
         tables=tab,
+    )
+
+
+@functools.cache
+def _thermal_tables(n_series: int, scale: float) -> tuple[np.ndarray, ...]:
+    """Pack tables over temperature: temps (T,), soc (S,), V_oc, R_dis, R_chg (T, S), cap_As (T,),
+    η_c (T,)."""
+    soc, temps, tables, s_temp, s_cap, s_eta = _cell_tables()
+    if not np.array_equal(temps, s_temp):
+        raise ParameterError("ESS_LI7_temp tables and scalars have different temperature rows")
+    return (temps, soc, np.ascontiguousarray(tables["Voc"] * n_series),
+            np.ascontiguousarray(tables["R_dis"] * n_series / scale),
+            np.ascontiguousarray(tables["R_chg"] * n_series / scale),
+            s_cap * scale * 3600.0, s_eta.copy())
+
+
+def pack_run(pw: np.ndarray, dt: np.ndarray, params: Parameters, soc0: np.ndarray,
+             temp0: np.ndarray, ambient: np.ndarray, key_on: np.ndarray, *,
+             soc_max: float | None = None, soc_stop: float = np.inf,
+             isothermal: bool = False) -> dict[str, np.ndarray]:
+    """The compiled pack + thermal loop on checked, contiguous arrays (no input checks).
+
+    For :func:`simulate_battery` and :mod:`evride.lifetime` (which charges with ``soc_max``
+    = the target SOC and stops the loop once ``soc_stop`` is reached: ``n_done`` holds the
+    number of intervals run per candidate; the rest of each row is unset). ``isothermal``:
+    the temperature stays at ``temp0`` (no heat capacity limit, no exchange, no loop).
+    """
+    bp = params.battery
+    th = pack_thermal(params)
+    temps, soc_bp, voc2, rdis2, rchg2, cap_t, eta_t = _thermal_tables(bp.n_series_cells,
+                                                                      bp.capacity_scale)
+    n_cand, n_int = pw.shape
+    out = {"soc": np.empty((n_cand, n_int + 1)), "temperature_C": np.empty((n_cand, n_int + 1))}
+    for name in ("current_A", "voltage_V", "power_W", "voc_V", "resistance_ohm", "heat_W",
+                 "heat_to_ambient_W", "heat_cooled_W", "cooling_power_W"):
+        out[name] = np.empty((n_cand, n_int))
+    out["flags"] = np.zeros((n_cand, n_int), dtype=np.uint8)
+    out["n_done"] = np.empty(n_cand, dtype=np.int64)
+    on = np.ascontiguousarray(key_on, dtype=np.bool_)
+    cond = np.where(on, th.conductance_on_W_per_K, th.conductance_off_W_per_K)
+    heat_cap, q_max = th.heat_capacity_J_per_K, th.cooling_max_power_W
+    if isothermal:
+        cond = np.zeros_like(cond)
+        heat_cap, q_max = np.inf, 0.0
+    _rint_thermal_kernel(
+        np.ascontiguousarray(pw, dtype=float), dt, soc0, temp0, temps, soc_bp, voc2, rdis2,
+        rchg2, cap_t, eta_t, bp.max_discharge_power_W, bp.max_charge_power_W,
+        bp.cell_voltage_min_V * bp.n_series_cells, bp.cell_voltage_max_V * bp.n_series_cells,
+        bp.soc_min, bp.soc_max if soc_max is None else soc_max, soc_stop,
+        np.ascontiguousarray(ambient, dtype=float), cond, on, heat_cap,
+        th.setpoint_C, q_max, th.cooling_cop, th.entropic_V_per_K,
+        out["soc"], out["current_A"], out["voltage_V"], out["power_W"], out["voc_V"],
+        out["resistance_ohm"], out["flags"], out["temperature_C"], out["heat_W"],
+        out["heat_to_ambient_W"], out["heat_cooled_W"], out["cooling_power_W"], out["n_done"])
+    return out
+
+
+def initial_temperature(params: Parameters, temperature_C: float | np.ndarray | None,
+                        n_cand: int) -> np.ndarray:
+    """Initial cell temperature per candidate (°C), checked."""
+    tp = params.thermal
+    if temperature_C is None:
+        temperature_C = tp.ambient_C if tp.start_at_ambient else tp.initial_temperature_C
+    try:
+        t0 = np.asarray(temperature_C, dtype=float)
+    except (TypeError, ValueError):
+        t0 = np.array([np.nan])
+    if t0.ndim > 1 or (t0.ndim == 1 and t0.size not in (1, n_cand)) \
+            or not np.all(np.isfinite(t0)) or np.any(t0 <= -KELVIN):
+        raise ParameterError(f"simulate_battery: temperature_C={temperature_C!r} must be a "
+                             "finite temperature in °C (or one per candidate)")
+    return np.broadcast_to(t0, (n_cand,)).astype(float)
+
+
+def _simulate_thermal_battery(pw: np.ndarray, dt: np.ndarray, params: Parameters,
+                              s0: np.ndarray, temperature_C: float | np.ndarray | None,
+                              ambient_C: float | np.ndarray | None,
+                              key_on: bool | np.ndarray) -> BatteryTrace:
+    n_cand, n_int = pw.shape
+    t0 = initial_temperature(params, temperature_C, n_cand)
+    try:
+        amb = np.ascontiguousarray(np.broadcast_to(
+            params.thermal.ambient_C if ambient_C is None else ambient_C, (n_int,)), dtype=float)
+        on = np.ascontiguousarray(np.broadcast_to(key_on, (n_int,)), dtype=np.bool_)
+    except ValueError:
+        raise ParameterError(f"simulate_battery: ambient_C and key_on must be scalars or one "
+                             f"value per interval ({n_int})") from None
+    if not np.all(np.isfinite(amb)):
+        raise ParameterError("simulate_battery: ambient_C must be finite")
+    out = pack_run(pw, dt, params, s0, t0, amb, on)
+    pout, cur, soc = out["power_W"], out["current_A"], out["soc"]
+    th = pack_thermal(params)
+    return BatteryTrace(
+        dt_s=dt, soc=soc, current_A=cur, voltage_V=out["voltage_V"], power_W=pout,
+        power_request_W=np.array(pw, copy=True), voc_V=out["voc_V"],
+        resistance_ohm=out["resistance_ohm"], flags=out["flags"],
+        ah_throughput=(np.abs(cur) * dt).sum(axis=1) / 3600.0,
+        energy_out_kWh=(np.maximum(pout, 0.0) * dt).sum(axis=1) / 3.6e6,
+        energy_in_kWh=(np.maximum(-pout, 0.0) * dt).sum(axis=1) / 3.6e6,
+        soc_min=soc.min(axis=1), tables=pack_tables(params.battery),
+        temperature_C=out["temperature_C"], heat_W=out["heat_W"],
+        heat_to_ambient_W=out["heat_to_ambient_W"], heat_cooled_W=out["heat_cooled_W"],
+        cooling_power_W=out["cooling_power_W"], heat_capacity_J_per_K=th.heat_capacity_J_per_K,
     )
