@@ -97,9 +97,8 @@ def test_physical_set_differs_from_paper_only_where_documented():
     assert phys.actuator.electrical_model == "electromagnetic"
     a, b = paper.to_dict(), phys.to_dict()
     changed = {(s, k) for s in a for k in a[s] if a[s][k] != b[s][k]}
-    # The thermal model may be switched on here too once it exists; nothing else moves.
-    assert changed - {("thermal", "enabled")} == {
-        ("road", "stop_handling"), ("actuator", "electrical_model")}
+    assert changed == {("road", "stop_handling"), ("actuator", "electrical_model"),
+                       ("thermal", "enabled")}
 
 
 def test_physical_set_loads_from_toml_base(tmp_path):

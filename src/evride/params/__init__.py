@@ -149,11 +149,16 @@ def physical() -> Parameters:
       nothing, so a controller that holds large forces looks as cheap to the battery as
       one that does not.
 
-    The thermal model and everything else stay as in :func:`paper`.
+    * ``thermal.enabled = True``: the lumped pack thermal model (docs/thermal.md) steps the
+      cell temperature, so resistance, open-circuit voltage and the fade's Arrhenius term
+      follow it instead of a fixed 25 °C.
+
+    Everything else stays as in :func:`paper`.
     """
     return Parameters().replace(
         road={"stop_handling": "ramp"},
         actuator={"electrical_model": "electromagnetic"},
+        thermal={"enabled": True},
     )
 
 
