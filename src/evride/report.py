@@ -109,6 +109,10 @@ TABLE5_ROWS: tuple[Table5Row, ...] = (
     Table5Row("travel_front", "Front change: max front travel", "mm", "max_travel_front_mm", ".1f"),
     Table5Row("travel_rear", "Rear change: max rear travel", "mm", "max_travel_rear_mm", ".1f"),
     Table5Row("q_loss", "Q_BA: capacity loss", "%", "q_loss_pct", ".4g"),
+    # Q_BA as a number a fleet owner can act on: km until 80 % SOH repeating this cycle
+    # (docs/lifetime.md; fixed 25 °C unless the thermal model is on).
+    Table5Row("km_to_80", "Km to 80 % SOH (repeating the cycle)", "km", "km_to_80pct_soh",
+              ".0f"),
     Table5Row("best_J", "Best J (GA best; other columns: J of the run)", "-", "J", ".5f"),
     Table5Row("mean_J", "Mean J (final GA population)", "-", "mean_J", ".5f"),
     Table5Row("power_consumed", "Avg of power consumption", "W", "avg_power_consumed_w", ".1f"),
