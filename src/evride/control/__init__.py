@@ -8,6 +8,7 @@ from __future__ import annotations
 from .base import (
     CONTROLLER_NAMES,
     FUZZY,
+    FUZZY_INPUT_PAIRS,
     LQR,
     PAPER_CONTROLLER_NAMES,
     PASSIVE,
@@ -25,6 +26,7 @@ from .fuzzy import (
     default_genes,
     encode_breakpoints,
     fuzzy_batch,
+    fuzzy_input_scales,
     gene_bounds,
     mamdani,
     surface_lookup,
@@ -35,6 +37,7 @@ from .stability import loop_gain
 __all__ = [
     "CONTROLLER_NAMES",
     "FUZZY",
+    "FUZZY_INPUT_PAIRS",
     "GENE_NAMES",
     "LQR",
     "PAPER_CONTROLLER_NAMES",
@@ -51,6 +54,7 @@ __all__ = [
     "default_genes",
     "encode_breakpoints",
     "fuzzy_batch",
+    "fuzzy_input_scales",
     "gene_bounds",
     "loop_gain",
     "lqr_batch",

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ..params.control import FUZZY_INPUT_PAIRS
 
 PASSIVE = 0
 SKYHOOK = 1
@@ -25,8 +26,8 @@ CONTROLLER_NAMES = tuple(KIND_NAMES.values())
 #: The paper's three controllers (the default set of a simulate sweep).
 PAPER_CONTROLLER_NAMES = ("passive", "skyhook", "fuzzy")
 
-__all__ = ["CONTROLLER_NAMES", "FUZZY", "LQR", "PAPER_CONTROLLER_NAMES", "PASSIVE", "SKYHOOK",
-           "ControllerBatch"]
+__all__ = ["CONTROLLER_NAMES", "FUZZY", "FUZZY_INPUT_PAIRS", "LQR", "PAPER_CONTROLLER_NAMES",
+           "PASSIVE", "SKYHOOK", "ControllerBatch"]
 
 # The per-candidate fuzzy scales (arrays of shape (P,)).
 _SCALES = ("velocity_scale_m_per_s", "acceleration_scale_m_per_s2", "max_force_N")
@@ -68,6 +69,18 @@ class ControllerBatch:
     lqr_road_gain : numpy.ndarray or None, shape (P, 4, 4)
         ``LQR``: K_r = K_q·Π on the road heights under the wheels, so that
         u = −K (x − x_r) with x_r the static equilibrium on the current road.
+    fuzzy_inputs : int
+        ``FUZZY``: index of the input pair in :data:`FUZZY_INPUT_PAIRS` (0 velocity-
+        acceleration, 1 deflection-rate, 2 displacement-velocity), one per batch (the kernel
+        selects the pair per call). Input 1 is divided by ``velocity_scale_m_per_s``, input 2
+        by ``acceleration_scale_m_per_s2``, in the pair's units.
+    auto_input_scales : bool
+        ``FUZZY``: replace both input scales of every candidate at run time by the auto rule
+        (:func:`evride.control.fuzzy.fuzzy_input_scales` on the run's road and speeds).
+    highpass_Hz : float
+        ``FUZZY`` with displacement-velocity: corner frequency of the displacement high-pass.
+    auto_input_sigma : float
+        ``FUZZY`` with ``auto_input_scales``: k of the rule (±1 covers ±k σ).
     """
 
     kind: int
@@ -79,6 +92,10 @@ class ControllerBatch:
     genes: np.ndarray | None = None
     lqr_gain: np.ndarray | None = None
     lqr_road_gain: np.ndarray | None = None
+    fuzzy_inputs: int = 0
+    auto_input_scales: bool = False
+    highpass_Hz: float = 0.1
+    auto_input_sigma: float = 3.0
 
     def __post_init__(self) -> None:
         if self.kind not in KIND_NAMES:
@@ -102,6 +119,17 @@ class ControllerBatch:
                     f"({c.shape[0]},)"
                 )
             object.__setattr__(self, name, np.array(np.broadcast_to(v.reshape(-1), c.shape)))
+        if isinstance(self.fuzzy_inputs, bool) or self.fuzzy_inputs not in range(
+                len(FUZZY_INPUT_PAIRS)):
+            raise ParameterError(
+                f"ControllerBatch.fuzzy_inputs={self.fuzzy_inputs!r} must be an index into "
+                f"{FUZZY_INPUT_PAIRS}")
+        object.__setattr__(self, "fuzzy_inputs", int(self.fuzzy_inputs))
+        for name in ("highpass_Hz", "auto_input_sigma"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not (
+                    np.isfinite(v) and v > 0):
+                raise ParameterError(f"ControllerBatch.{name}={v!r} must be a number > 0")
         if self.kind == LQR:
             for name, shape in (("lqr_gain", (4, 18)), ("lqr_road_gain", (4, 4))):
                 g = getattr(self, name)
@@ -137,6 +165,10 @@ class ControllerBatch:
             genes=None if self.genes is None else self.genes[idx],
             lqr_gain=None if self.lqr_gain is None else self.lqr_gain[idx],
             lqr_road_gain=None if self.lqr_road_gain is None else self.lqr_road_gain[idx],
+            fuzzy_inputs=self.fuzzy_inputs,
+            auto_input_scales=self.auto_input_scales,
+            highpass_Hz=self.highpass_Hz,
+            auto_input_sigma=self.auto_input_sigma,
         )
 
     @classmethod

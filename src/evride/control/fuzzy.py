@@ -2,8 +2,10 @@
 
 Each corner controller has two normalised inputs, d (corner body velocity / v_s) and Dd (corner
 body acceleration / a_s), both clipped to [−1, 1], and one output u in [−1, 1]; the actuator
-force is F = −u·F_max (design.md §4 "fuzzy inputs"). Every variable has five sets NB, NS, ZE, PS,
-PB defined by five breakpoints p1 < … < p5 in (−1, 1) (docs/design.md §4 "membership functions"):
+force is F = −u·F_max (design.md §4 "fuzzy inputs"; other input pairs:
+``ControlParams.fuzzy_inputs``, docs/fuzzy_inputs.md). Every variable has five sets NB, NS,
+ZE, PS, PB defined by five breakpoints p1 < … < p5 in (−1, 1) (docs/design.md §4
+"membership functions"):
 
 * NB trapezoid (−1, −1, p1, p2), NS triangle (p1, p2, p3), ZE (p2, p3, p4), PS (p3, p4, p5),
   PB trapezoid (p4, p5, 1, 1).
@@ -23,13 +25,15 @@ tabulates u on a uniform grid, for plots. The GA works on 15 genes in the unit b
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
 
 from ..errors import ParameterError
-from ..params.control import DEFAULT_MF_BREAKPOINTS, ControlParams
+from ..params.control import DEFAULT_MF_BREAKPOINTS, FUZZY_INPUT_PAIRS, ControlParams
 from .base import FUZZY, ControllerBatch
 
 __all__ = [
@@ -52,6 +56,8 @@ __all__ = [
     "default_genes",
     "encode_breakpoints",
     "fuzzy_batch",
+    "fuzzy_highpass_coefficients",
+    "fuzzy_input_scales",
     "gene_bounds",
     "interpolate_surface",
     "mamdani",
@@ -890,6 +896,10 @@ def _batch(bp: np.ndarray, control: ControlParams, genes: np.ndarray | None) -> 
         acceleration_scale_m_per_s2=control.fuzzy_acceleration_scale_m_per_s2,
         max_force_N=control.fuzzy_max_force_N,
         genes=genes,
+        fuzzy_inputs=FUZZY_INPUT_PAIRS.index(control.fuzzy_inputs),
+        auto_input_scales=control.fuzzy_auto_scaling,
+        highpass_Hz=control.fuzzy_highpass_Hz,
+        auto_input_sigma=control.fuzzy_input_range_sigma,
     )
 
 
@@ -981,3 +991,127 @@ class FuzzyController:
     def tables(self) -> np.ndarray:
         """The compiled tables (37, 2·m·m) the kernel uses (m = ``fuzzy_surface_points``)."""
         return control_tables(self.breakpoints[None], self.control.fuzzy_surface_points)[0]
+
+
+# --- input pairs and their scaling ---------------------------------------------------------
+#: Signals of each input pair (names of :func:`evride.suspension.theory.fuzzy_input_variances`).
+_PAIR_SIGNALS = {
+    "velocity-acceleration": ("velocity", "acceleration"),
+    "deflection-rate": ("travel", "travel_rate"),
+    "displacement-velocity": ("displacement_hp", "velocity"),
+}
+#: Width of the speed bins of the histogram in :func:`fuzzy_input_scales` (m/s).
+SPEED_BIN_M_PER_S = 0.5
+
+
+def fuzzy_highpass_coefficients(highpass_Hz: float, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(b, a) of the displacement high-pass at the kernel step (``scipy.signal.lfilter`` form).
+
+    H(s) = s/(s + ω_c), ω_c = 2π·f_c, by the bilinear transform without prewarping
+    (f_c ≪ 1/dt): with K = 2/dt, b = [K, −K]/(K + ω_c), a = [1, (ω_c − K)/(K + ω_c)]. The
+    kernel runs it in direct form II transposed, as lfilter does, starting in the steady state
+    of its first input (output 0: ``zi = [−b0·z_0]``).
+    """
+    fc = float(highpass_Hz)
+    dt = float(dt_s)
+    if not (np.isfinite(fc) and fc > 0 and np.isfinite(dt) and dt > 0):
+        raise ParameterError(f"high-pass f_c={highpass_Hz!r} Hz and dt={dt_s!r} s must be > 0")
+    wc = 2.0 * np.pi * fc
+    k = 2.0 / dt
+    b0 = k / (k + wc)
+    return np.array([b0, -b0]), np.array([1.0, (wc - k) / (k + wc)])
+
+
+def fuzzy_input_scales(params: Any, cycle: Any, *, inputs: str | None = None,
+                       sigma: float | None = None,
+                       highpass_Hz: float | None = None) -> tuple[float, float]:
+    """The auto scales (s1, s2) of a fuzzy input pair: k × the passive car's RMS.
+
+    The rule (docs/fuzzy_inputs.md): each input is divided by k·σ, σ its RMS under the
+    *passive* car on the configured road (``params.road``: class or G_d(n0), band, profile
+    spacing) and speed profile, from the linear frequency-domain theory
+    (:func:`evride.suspension.theory.fuzzy_input_variances`), pooled over the four corners
+    (σ² = mean of the corners' variances; one scale per input for all corners). So ±1 of the
+    normalised input covers ±k σ (k = 3: ±3σ; a Gaussian signal then clips 0.27 % of the time).
+
+    Over a drive cycle: the RMS over the cycle's speed histogram, σ² = the time average of
+    σ²(v(t)), not σ² at a mean speed (the variances grow with speed, and the time average of
+    the variance is what an RMS over the run measures). The speed is sampled at 10 Hz from
+    the cycle, grouped in bins of :data:`SPEED_BIN_M_PER_S` (0.5 m/s), each bin evaluated at
+    its centre; time below ``road.stop_speed_threshold_m_per_s`` counts with variance 0 (the
+    stopped car sees no road). Stationary theory per speed: the transients of speed changes,
+    the stop handling and tyre lift-off are not modelled.
+
+    Parameters
+    ----------
+    params : Parameters
+        ``suspension``, ``road`` and ``control`` (the pair, k and f_c unless given).
+    cycle : DriveCycle or RideSetup
+        Anything with ``time_s`` and ``speed_m_per_s`` arrays.
+    inputs : str, optional
+        Pair name (default ``params.control.fuzzy_inputs``).
+    sigma : float, optional
+        k (default ``params.control.fuzzy_input_range_sigma``).
+    highpass_Hz : float, optional
+        f_c (default ``params.control.fuzzy_highpass_Hz``).
+
+    Returns
+    -------
+    (float, float)
+        Scales of input 1 and input 2 in SI units of the pair's signals.
+
+    Raises
+    ------
+    ParameterError
+        Unknown pair, bad k or f_c, a cycle without speeds, or one that never moves.
+    """
+    from ..params import Parameters
+
+    if not isinstance(params, Parameters):
+        raise ParameterError(f"params must be Parameters, got {type(params).__name__}")
+    c = params.control
+    pair = c.fuzzy_inputs if inputs is None else str(inputs)
+    if pair not in _PAIR_SIGNALS:
+        raise ParameterError(f"fuzzy inputs {pair!r} unknown; allowed: "
+                             f"{', '.join(FUZZY_INPUT_PAIRS)}")
+    k = c.fuzzy_input_range_sigma if sigma is None else sigma
+    fc = c.fuzzy_highpass_Hz if highpass_Hz is None else highpass_Hz
+    for name, val in (("sigma", k), ("highpass_Hz", fc)):
+        if isinstance(val, bool) or not isinstance(val, (int, float, np.floating)) or not (
+                np.isfinite(val) and val > 0):
+            raise ParameterError(f"fuzzy_input_scales: {name}={val!r} must be a number > 0")
+    try:
+        t = np.asarray(cycle.time_s, dtype=float)
+        v = np.asarray(cycle.speed_m_per_s, dtype=float)
+    except AttributeError:
+        raise ParameterError(f"cycle must have time_s and speed_m_per_s, got "
+                             f"{type(cycle).__name__}") from None
+    if t.ndim != 1 or t.shape != v.shape or t.size < 2 or not (
+            np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+        raise ParameterError("cycle time_s and speed_m_per_s must be finite 1-D arrays of "
+                             "equal length >= 2")
+    grid = np.arange(t[0], t[-1], 0.1)
+    speeds = np.interp(grid, t, v)
+    threshold = params.road.stop_speed_threshold_m_per_s
+    moving = speeds > threshold
+    if not np.any(moving):
+        raise ParameterError("fuzzy_input_scales: the cycle never moves, the passive car's "
+                             "inputs have no RMS")
+    bins = np.floor(speeds[moving] / SPEED_BIN_M_PER_S)
+    centres, counts = np.unique(bins, return_counts=True)
+    share = counts / speeds.size
+    names = _PAIR_SIGNALS[pair]
+    var = np.zeros(2)
+    for b, w in zip(centres, share, strict=True):
+        vc = max((b + 0.5) * SPEED_BIN_M_PER_S, threshold)
+        vv = _passive_variances(params.suspension, params.road, float(vc), float(fc))
+        var += w * np.array([vv[names[0]], vv[names[1]]])
+    s1, s2 = float(k) * np.sqrt(var)
+    return float(s1), float(s2)
+
+
+@functools.lru_cache(maxsize=4096)
+def _passive_variances(susp: Any, road: Any, speed: float, fc: float) -> dict[str, float]:
+    from ..suspension.theory import fuzzy_input_variances
+
+    return fuzzy_input_variances(susp, road, speed, highpass_Hz=fc)

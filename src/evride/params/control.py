@@ -5,9 +5,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..errors import ParameterError
-from ._checks import check_nonnegative, check_positive
+from ._checks import check_choice, check_nonnegative, check_positive
 
 DEFAULT_MF_BREAKPOINTS = (-0.75, -0.5, 0.0, 0.5, 0.75)
+#: Input pairs (input 1, input 2) of the fuzzy corner controller (docs/fuzzy_inputs.md).
+FUZZY_INPUT_PAIRS = ("velocity-acceleration", "deflection-rate", "displacement-velocity")
+#: How the fuzzy inputs are scaled: ``default`` = explicit for velocity-acceleration, auto
+#: for the other pairs.
+FUZZY_INPUT_SCALINGS = ("default", "explicit", "auto")
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,28 @@ class ControlParams:
         1/(m − 1)². Memory per candidate 37·2·m²·8 bytes (645 kB at 33).
     fuzzy_mf_input1, fuzzy_mf_input2, fuzzy_mf_output : tuple of float
         Non-optimised breakpoints p1 < … < p5 on [−1, 1] (docs/design.md §4).
+    fuzzy_inputs : str
+        The fuzzy controller's input pair (docs/fuzzy_inputs.md): ``"velocity-acceleration"``
+        (the paper's: corner body velocity ż_s,i and acceleration z̈_s,i; default),
+        ``"deflection-rate"`` (suspension travel δ_i and its rate δ̇_i) or
+        ``"displacement-velocity"`` (corner body displacement z_s,i through a first-order
+        high-pass at ``fuzzy_highpass_Hz``, and the corner body velocity).
+    fuzzy_input_scaling : str
+        ``"explicit"``: input 1 is divided by ``fuzzy_velocity_scale_m_per_s`` and input 2 by
+        ``fuzzy_acceleration_scale_m_per_s2`` (numbers in the units of the pair's signals,
+        whatever the names say). ``"auto"``: each input by k × its RMS under the passive car
+        on the configured road and the run's speed profile
+        (:func:`evride.control.fuzzy.fuzzy_input_scales`, k = ``fuzzy_input_range_sigma``).
+        ``"default"`` (default): explicit for velocity-acceleration, so the paper set is
+        unchanged, auto for the other two pairs.
+    fuzzy_input_range_sigma : float
+        k of the auto scaling: the normalised input ±1 covers ±k standard deviations of the
+        passive car's signal. Default 3.
+    fuzzy_highpass_Hz : float
+        Corner frequency f_c of the first-order high-pass (bilinear transform at the kernel
+        step, H(s) = s/(s + 2πf_c)) on the body displacement of the displacement-velocity
+        pair, so that it cannot drift with the road height. Default 0.1 Hz: a decade below
+        the body modes (0.9–1.4 Hz), so their displacement passes within 0.5 % in amplitude.
     lqr_weight_accel, lqr_weight_travel, lqr_weight_force : float
         Weights of the LQR controller (``control.make("lqr", params)``, docs/lqr.md):
         J = ∫ [q_a·(z̈_s² + (0.40·θ̈)² + (0.63·φ̈)²) + q_δ·Σδ_i² + q_u·Σu_i²] dt, per
@@ -64,6 +91,10 @@ class ControlParams:
     fuzzy_mf_input1: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_input2: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
     fuzzy_mf_output: tuple[float, ...] = DEFAULT_MF_BREAKPOINTS
+    fuzzy_inputs: str = "velocity-acceleration"
+    fuzzy_input_scaling: str = "default"
+    fuzzy_input_range_sigma: float = 3.0
+    fuzzy_highpass_Hz: float = 0.1
     lqr_weight_accel: float = 1.0
     lqr_weight_travel: float = 1e3
     lqr_weight_force: float = 1e-6
@@ -71,7 +102,9 @@ class ControlParams:
     def __post_init__(self) -> None:
         check_positive(self, "skyhook_damping_Ns_per_m", "fuzzy_velocity_scale_m_per_s",
                        "fuzzy_acceleration_scale_m_per_s2", "fuzzy_max_force_N",
-                       "lqr_weight_force")
+                       "lqr_weight_force", "fuzzy_input_range_sigma", "fuzzy_highpass_Hz")
+        check_choice(self, "fuzzy_inputs", FUZZY_INPUT_PAIRS)
+        check_choice(self, "fuzzy_input_scaling", FUZZY_INPUT_SCALINGS)
         check_nonnegative(self, "lqr_weight_accel", "lqr_weight_travel")
         if self.lqr_weight_accel == 0 and self.lqr_weight_travel == 0:
             raise ParameterError(
@@ -94,3 +127,10 @@ class ControlParams:
                     f"ControlParams.{name}={list(p)} must be 5 strictly increasing values "
                     "in (-1, 1)"
                 )
+
+    @property
+    def fuzzy_auto_scaling(self) -> bool:
+        """Whether the fuzzy inputs are scaled by the auto rule (see ``fuzzy_input_scaling``)."""
+        if self.fuzzy_input_scaling == "default":
+            return self.fuzzy_inputs != FUZZY_INPUT_PAIRS[0]
+        return self.fuzzy_input_scaling == "auto"

@@ -18,7 +18,10 @@ Step k (t_k = k·dt), per candidate:
    its feedthrough), body accelerations z̈_s = Σf/m_s, θ̈ = Σx_i f_i/I_y, φ̈ = Σy_i f_i/I_x,
    corner accelerations, tyre extension z_u,i − z_r,i and the contact mode;
 2. controller command u_k (passive: none; skyhook −c_sh·ż_s,i; fuzzy −F_max,p·S(d, Dd) with
-   the candidate's own scales; LQR −K_p·x_k + K_r,p·z_r,k, the candidate's full-state gain on
+   the candidate's own scales, (d, Dd) the input pair chosen per call: corner body velocity
+   and acceleration, travel and its rate, or the high-passed corner body displacement
+   (first-order filter, direct form II transposed, state per candidate, computed only for
+   that pair) and velocity; LQR −K_p·x_k + K_r,p·z_r,k, the candidate's full-state gain on
    the kernel state and road heights, :mod:`evride.control.lqr`) and the value held over the
    step, extrapolated to mid-step:
    u_k + ½(u_k − u_k−1) (docs/design.md §4); then the actuator limits (docs/actuator.md), in this
@@ -122,6 +125,7 @@ _CORNER_SIGNALS = (
     "road_{c}_m", "z_wheel_{c}_m", "v_wheel_{c}_m_s", "z_corner_{c}_m", "v_corner_{c}_m_s",
     "a_corner_{c}_m_s2", "travel_{c}_m", "force_{c}_N", "command_{c}_N", "power_mech_{c}_W",
     "tyre_force_{c}_N", "tyre_load_{c}_N", "command_held_{c}_N", "power_electric_{c}_W",
+    "travel_rate_{c}_m_s", "z_corner_hp_{c}_m",
 )
 _TOTAL_SIGNALS = ("power_actuator_mech_W", "power_actuator_electric_W", "airborne")
 #: Names of the recorded columns, in kernel order (speed is added by the caller).
@@ -207,6 +211,29 @@ def _command(kind, c_sky, c0, vb, u, pc):  # pragma: no cover
         for i in range(4):
             for p in range(pc):
                 u[i, p] = -c_sky[c0 + p] * vb[i, p]
+
+
+@nb.njit(**_JIT)
+def _highpass(x, corner, hp, st, y, first, pc):  # pragma: no cover
+    """Stage 1b (fuzzy displacement-velocity only): y = high-passed corner body displacement.
+
+    First order, direct form II transposed as ``scipy.signal.lfilter``: y = b0·z + s,
+    s ← b1·z − a1·y (``hp`` = [b0, b1, a1]); at the first step the state starts in the steady
+    state of the first input, s = −b0·z_0 (output 0).
+    """
+    b0 = hp[0]
+    b1 = hp[1]
+    a1 = hp[2]
+    for i in range(4):
+        xi = corner[0, i]
+        yi = corner[1, i]
+        for p in range(pc):
+            zb = x[0, p] + (xi * x[1, p] + yi * x[8, p])
+            if first:
+                st[i, p] = -b0 * zb
+            yv = b0 * zb + st[i, p]
+            st[i, p] = b1 * zb - a1 * yv
+            y[i, p] = yv
 
 
 @nb.njit(**_JIT)
@@ -683,7 +710,7 @@ def ride_kernel(
     sym_ok, phi_s, gam_s, phi_a, gam_a,
     phi_m, gu_m, gr0_m, gr1_m, gc_m, lag_decay,
     corner, body, sos_k, sos_e,
-    kind, c_sky, surfaces, inv_vs, inv_as, f_max, lqr_k, lqr_kr,
+    kind, c_sky, surfaces, inv_vs, inv_as, f_max, lqr_k, lqr_kr, pair, hp,
     act, dt, extrapolate, liftoff,
     chunk_bounds, rec_stride, rec,
     acc_out, pint_out, diverged_out, div_step_out,
@@ -724,6 +751,11 @@ def ride_kernel(
     lqr_k, lqr_kr : float64 (P, 4, 18), (P, 4, 4)
         LQR gains per candidate on the kernel state and on the road heights (any shape with
         three axes for other kinds: not read).
+    pair : int
+        Fuzzy input pair (0 velocity-acceleration, 1 deflection-rate, 2 displacement-velocity;
+        :data:`evride.control.base.FUZZY_INPUT_PAIRS`), one for the whole call.
+    hp : float64 (3,)
+        b0, b1, a1 of the displacement high-pass (pair 2).
     act : float64 (N_ACT,)
         The actuator: limits and electrical model (entries :data:`ACT`).
     dt : float
@@ -810,6 +842,19 @@ def ride_kernel(
         vb_f = vb.reshape(n4)  # flat views for the fuzzy stages (vb, dd, u are never rebound)
         dd_f = dd.reshape(n4)
         u_f = u.reshape(n4)
+        hp_on = fuzzy and pair == 2
+        nhp = pc if hp_on else 1
+        hps = np.zeros((4, nhp))  # high-pass state and output (pair 2 only)
+        hpy = np.zeros((4, nhp))
+        if fuzzy and pair == 1:
+            in1 = tr.reshape(n4)
+            in2 = rv.reshape(n4)
+        elif hp_on:
+            in1 = hpy.reshape(n4)
+            in2 = vb_f
+        else:
+            in1 = vb_f
+            in2 = dd_f
         m2 = 0
         if fuzzy:
             _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc)
@@ -841,10 +886,12 @@ def ride_kernel(
             n_air = _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc)
             if not liftoff:
                 n_air = 0
+            if hp_on:
+                _highpass(x, corner, hp, hps, hpy, k == 0, pc)
             # 2. command and held value
             if active:
                 if fuzzy:
-                    _fuzzy_place(vb_f, dd_f, fz, row_len, tw, lk, n4)
+                    _fuzzy_place(in1, in2, fz, row_len, tw, lk, n4)
                     _fuzzy_gather(flat, m2, lk, fnum, fden, n4)
                     _fuzzy_divide(fnum, fden, fz, u_f, n4)
                 elif lqr:
@@ -874,7 +921,7 @@ def ride_kernel(
             _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc)
             if record and k % rec_stride == 0:
                 _record_row(rec[k // rec_stride], x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw,
-                            mode, corner, liftoff, act)
+                            mode, corner, liftoff, act, hpy, hp_on)
             # 4. exact update to x_k+1
             if sym_ok:
                 _road_increment(gr0_m, gr1_m, gc_m, zk, zk1, rinc)
@@ -896,6 +943,10 @@ def ride_kernel(
                         n_dead += 1
             if n_dead > 0:
                 _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc)
+                if hp_on:
+                    for i in range(4):
+                        for p in range(pc):
+                            hps[i, p] = 0.0 if alive[p] == 0.0 else hps[i, p]
             x, xn = xn, x
 
         if n_steps > 0:
@@ -909,7 +960,7 @@ def ride_kernel(
 
 @nb.njit(**_JIT)
 def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, liftoff,
-                act):  # pragma: no cover - compiled
+                act, hpy, hp_on):  # pragma: no cover - compiled
     """Write candidate 0's signals at t_k into ``row`` (order of :data:`SIGNAL_NAMES`)."""
     row[0] = x[0, 0]
     row[1] = x[1, 0]
@@ -949,6 +1000,8 @@ def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner,
         pel = _electric_power(F[i, 0], rv[i, 0], act)
         row[b + 12] = um[i, 0]
         row[b + 13] = pel
+        row[b + 14] = rv[i, 0]
+        row[b + 15] = hpy[i, 0] if hp_on else np.nan
         pm += pw
         pe += pel
     row[_NT0] = pm

@@ -19,6 +19,7 @@ shipped to workers once. :func:`run_ride_batch` streams the metrics of P candida
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -28,7 +29,8 @@ import numba
 import numpy as np
 
 from ..comfort import ride_index, weighting_sos
-from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK, ControllerBatch
+from ..control.base import FUZZY, FUZZY_INPUT_PAIRS, LQR, PASSIVE, SKYHOOK, ControllerBatch
+from ..control.fuzzy import fuzzy_highpass_coefficients, fuzzy_input_scales
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
@@ -244,6 +246,8 @@ class RideSeries:
         command u_k), ``command_held_FL_N`` (the value held over the step after the
         mid-step extrapolation and the actuator limits, which the lag follows),
         ``power_electric_FL_W`` (per actuator, + drawn), ``power_actuator_electric_W``,
+        ``travel_rate_FL_m_s`` (δ̇), ``z_corner_hp_FL_m`` (the high-passed corner body
+        displacement the fuzzy displacement-velocity pair reads; NaN for other controllers),
         ``speed_m_per_s``, …), sampled every ``output_dt_s``.
     metrics : RideMetrics
         Streaming metrics of the run (size 1), over every step, not only the recorded ones.
@@ -421,8 +425,20 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
     plant = setup.passive if kind == PASSIVE else setup.active
     mats = plant.matrices
     susp = setup.params.suspension
+    pair = 0
+    hp = np.zeros(3)
     if kind == FUZZY:
         surfaces = batch.surfaces
+        pair = int(batch.fuzzy_inputs)
+        if pair == 2:
+            b, a = fuzzy_highpass_coefficients(batch.highpass_Hz, setup.dt_s)
+            hp = np.array([b[0], b[1], a[1]])
+        if batch.auto_input_scales:
+            s1, s2 = fuzzy_input_scales(setup.params, setup, inputs=FUZZY_INPUT_PAIRS[pair],
+                                        sigma=batch.auto_input_sigma,
+                                        highpass_Hz=batch.highpass_Hz)
+            batch = dataclasses.replace(batch, velocity_scale_m_per_s=s1,
+                                        acceleration_scale_m_per_s2=s2)
         for name, val in (("velocity_scale_m_per_s", batch.velocity_scale_m_per_s),
                           ("acceleration_scale_m_per_s2", batch.acceleration_scale_m_per_s2),
                           ("max_force_N", batch.max_force_N)):
@@ -467,7 +483,7 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         float(mats.lag_decay),
         plant.corner, plant.body, setup.sos_wk, setup.sos_we,
         kind, c_sky, np.ascontiguousarray(surfaces, dtype=np.float64), inv_vs, inv_as, f_max,
-        lqr_k, lqr_kr, _actuator_array(setup), float(setup.dt_s),
+        lqr_k, lqr_kr, pair, hp, _actuator_array(setup), float(setup.dt_s),
         bool(setup.params.simulation.command_midstep_extrapolation),
         bool(susp.tyre_liftoff),
         _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,

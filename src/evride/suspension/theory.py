@@ -57,6 +57,7 @@ __all__ = [
     "full_car_linear_model",
     "full_car_periodic_rms",
     "full_car_stationary_rms",
+    "fuzzy_input_variances",
     "lqr_closed_loop_matrix",
     "lqr_tradeoff_curve",
     "quarter_car_frequency_response",
@@ -745,6 +746,75 @@ def _periodic_responses(susp: SuspensionParams, m: int, spacing: float, v: float
     interp = np.sinc(n_k * spacing) ** 2
     return {name: ((val[:, 0] + val[:, 2] * lag) * interp, (val[:, 1] + val[:, 3] * lag) * interp)
             for name, val in h.items()}
+
+
+# --------------------------------------------------------------------------------------------
+# Fuzzy input signals of the passive car (the auto scaling rule)
+# --------------------------------------------------------------------------------------------
+def fuzzy_input_variances(
+    susp: SuspensionParams,
+    road: object,
+    speed_m_per_s: float,
+    *,
+    highpass_Hz: float = 0.1,
+    points: int = 4097,
+) -> dict[str, float]:
+    """Stationary variances of the fuzzy input signals of the passive car, pooled over corners.
+
+    Each value is the mean over the four corners of the variance of one corner signal
+    (:func:`full_car_stationary_rms` conventions: two independent tracks, rear delayed by
+    L/v, the band and the profile's interpolation transfer of ``road``).
+
+    Parameters
+    ----------
+    susp : SuspensionParams
+    road : RoadParams
+        G_d(n0) (``effective_gd_n0_m3``), band and ``spacing_m``.
+    speed_m_per_s : float
+        Constant speed (m/s), > 0.
+    highpass_Hz : float
+        Corner frequency f_c of the displacement high-pass s/(s + 2πf_c).
+    points : int
+        Quadrature points (odd).
+
+    Returns
+    -------
+    dict of str to float
+        ``velocity`` (corner body velocity, (m/s)²), ``acceleration`` ((m/s²)²), ``travel``
+        (m²), ``travel_rate`` ((m/s)²), ``displacement`` (corner body displacement, m²) and
+        ``displacement_hp`` (high-passed, m²).
+    """
+    v = float(speed_m_per_s)
+    _check_speed(v)
+    fc = float(highpass_Hz)
+    if not (np.isfinite(fc) and fc > 0):
+        raise ParameterError(f"highpass_Hz={highpass_Hz!r} must be > 0")
+    delay_s = susp.wheelbase_m / v
+
+    def integrand(f: np.ndarray) -> dict[str, np.ndarray]:
+        h = full_car_frequency_response(susp, f, controller="passive")
+        lag = np.exp(-2j * np.pi * f * delay_s)
+        jw = 2j * np.pi * f
+        hp = jw / (jw + 2.0 * np.pi * fc)
+        gains = {"displacement": 1.0, "velocity": jw, "acceleration": jw ** 2,
+                 "displacement_hp": hp}
+        out = {k: np.zeros(f.shape) for k in (*gains, "travel", "travel_rate")}
+        for c in CORNERS:
+            body, trav = h[f"body_{c}_m"], h[f"travel_{c}_m"]
+            b2 = (np.abs(body[:, 0] + body[:, 2] * lag) ** 2
+                  + np.abs(body[:, 1] + body[:, 3] * lag) ** 2)
+            t2 = (np.abs(trav[:, 0] + trav[:, 2] * lag) ** 2
+                  + np.abs(trav[:, 1] + trav[:, 3] * lag) ** 2)
+            for k, g in gains.items():
+                out[k] += 0.25 * np.abs(g) ** 2 * b2
+            out["travel"] += 0.25 * t2
+            out["travel_rate"] += 0.25 * np.abs(jw) ** 2 * t2
+        return out
+
+    best, _ = _band_moments(integrand, road.effective_gd_n0_m3, v, road.n_min_cycles_per_m,
+                            road.n_max_cycles_per_m, 2.0, ISO8608_N0_CYCLES_PER_M,
+                            road.spacing_m, points)
+    return {k: max(val, 0.0) for k, val in best.items()}
 
 
 # --------------------------------------------------------------------------------------------
