@@ -18,6 +18,7 @@ from ..errors import EvrideError
 # order = order in --help
 _COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "reproduce", "report", "sweep",
              "lifetime", "config")
+_COMMANDS += ("sensitivity",)  # evride sensitivity (issue 15)
 
 
 class _Parser(argparse.ArgumentParser):

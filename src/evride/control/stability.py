@@ -18,9 +18,18 @@ one-step discrete loop grows when its gain exceeds 1. The gain is bounded by
 with λ = λ_max(A) ("full": the worst pattern over the four corners, here the roll mode, in
 which Table 4's point-symmetric rows NB/PB give all four corners the same slope) or
 λ = max_i A_ii = 1/m_eff ("corner": one corner alone, 1/m_eff = 1/m_s + x_i²/I_y + y_i²/I_x).
+
+The stability certificate (:func:`certify_genes`, docs/stability.md) adds a second test per
+candidate: the eigenvalues of the discrete closed loop linearised at the origin (the fuzzy
+surface's gradient at (0, 0) gives a linear corner controller).
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -33,12 +42,16 @@ from .fuzzy import (
     _R0_STEPS,
     N_SEGMENTS,
     control_tables,
+    surface_lookup,
     table_points,
     validate_breakpoints,
 )
 
-__all__ = ["corner_effective_mass_kg", "corner_mobility_matrix", "loop_gain",
-           "max_acceleration_slope", "table_slopes"]
+__all__ = ["DEFAULT_INPUT_PAIR", "INPUT_PAIRS", "Certificate", "InputPair", "PairRows",
+           "admissible_fraction", "certify_genes", "certify_tables", "closed_loop_matrix",
+           "corner_effective_mass_kg", "corner_mobility_matrix", "input_pair_of",
+           "input_scales", "loop_gain",
+           "max_acceleration_slope", "origin_gradients", "pair_rows", "table_slopes"]
 
 
 def corner_mobility_matrix(suspension: SuspensionParams) -> np.ndarray:
@@ -200,3 +213,463 @@ def loop_gain(breakpoints: np.ndarray, control: ControlParams, suspension: Suspe
     slope = max_acceleration_slope(breakpoints, n)
     g = control.fuzzy_max_force_N * slope * lam / control.fuzzy_acceleration_scale_m_per_s2
     return float(g[0]) if np.ndim(breakpoints) == 2 else g
+
+
+# --- stability certificate: the closed loop linearised at the origin -------------------------
+DEFAULT_INPUT_PAIR = "velocity-acceleration"
+"""The input pair of the paper (and of the kernel before ``control.fuzzy_inputs``)."""
+
+#: One-sided finite-difference step (normalised input units) of :func:`origin_gradients`; far
+#: inside the first lookup cell (≥ 0.2/32 wide), so each difference sees one triangle.
+_GRAD_STEP = 1e-7
+
+#: Plant state layout (docs/design.md §3): q (0–6), q̇ (7–13), lag forces F (14–17).
+_NQ = 7
+_NX = 18
+
+
+@dataclass(frozen=True, eq=False)
+class PairRows:
+    """Linear outputs of one input pair on the extended state x_e = [x (18), f (n_f)].
+
+    x = [q, q̇, F] is the plant state of :meth:`evride.suspension.FullCarModel.state_space`
+    (physical coordinates, lag forces F included) and f the states of any input filter.
+
+    Attributes
+    ----------
+    c1, c2 : numpy.ndarray, shape (4, 18 + n_f)
+        Input 1 and input 2 of the four corner controllers (before scaling): y_k = C x_e,k.
+    filter_a : numpy.ndarray, shape (n_f, n_f)
+    filter_b : numpy.ndarray, shape (n_f, 18)
+        Discrete input filter f_k+1 = filter_a·f_k + filter_b·x_k (n_f = 0: none).
+    scales : tuple of float
+        The normalising scales of input 1 and input 2 (inputs are y/scale, clipped to ±1).
+    loop_input : int or None
+        Index (1 or 2) of the input with a feedthrough from the lag forces (an algebraic loop
+        whose gain :func:`loop_gain` bounds), or None.
+    """
+
+    c1: np.ndarray
+    c2: np.ndarray
+    filter_a: np.ndarray
+    filter_b: np.ndarray
+    scales: tuple[float, float]
+    loop_input: int | None
+
+    @property
+    def n_filter(self) -> int:
+        """Number of input-filter states n_f."""
+        return int(self.filter_a.shape[0])
+
+    @property
+    def feedthrough(self) -> tuple[np.ndarray, np.ndarray]:
+        """D1, D2 (4, 4): the columns of C1, C2 on the lag forces F (∂y/∂F)."""
+        return self.c1[:, 14:_NX].copy(), self.c2[:, 14:_NX].copy()
+
+
+@dataclass(frozen=True)
+class InputPair:
+    """One selectable pair of fuzzy inputs (``control.fuzzy_inputs``) and its output rows.
+
+    Attributes
+    ----------
+    name : str
+        ``control.fuzzy_inputs`` value.
+    input1, input2 : str
+        What the inputs are (for docs and tables).
+    rows : callable
+        ``rows(model, dt_s, control, scales) -> PairRows``.
+
+    Notes
+    -----
+    The scales are the kernel's: explicit (``fuzzy_velocity_scale_m_per_s`` for input 1 and
+    ``fuzzy_acceleration_scale_m_per_s2`` for input 2, whatever the pair) or, with
+    ``control.fuzzy_auto_scaling``, :func:`evride.control.fuzzy.fuzzy_input_scales` of the
+    run's cycle.
+    """
+
+    name: str
+    input1: str
+    input2: str
+    rows: Callable[..., PairRows]
+
+
+def _blocks(model: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(T, Sᵀ, corner accelerations rows (4, 18)) of the full car, all tyres in contact."""
+    T = model.corner_map                       # (4, 3): corner body displacement per [z_s, θ, φ]
+    St = model.deflection_map.T                # (4, 7): travel δ = z_s,i − z_u,i
+    A = model.state_space()[0]                 # (18, 18); rows 7–9: body accelerations
+    acc = T @ A[_NQ:_NQ + 3, :]                # corner body accelerations (F columns = mobility)
+    return T, St, acc
+
+
+def _no_filter() -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros((0, 0)), np.zeros((0, _NX))
+
+
+def _rows_velocity_acceleration(model: Any, dt: float, control: ControlParams,
+                                scales: tuple[float, float]) -> PairRows:
+    T, _, acc = _blocks(model)
+    c1 = np.zeros((4, _NX))
+    c1[:, _NQ:_NQ + 3] = T                     # corner body velocity ż_s,i
+    fa, fb = _no_filter()
+    return PairRows(c1=c1, c2=acc.copy(), filter_a=fa, filter_b=fb, scales=scales,
+                    loop_input=2)
+
+
+def _rows_deflection_rate(model: Any, dt: float, control: ControlParams,
+                          scales: tuple[float, float]) -> PairRows:
+    _, St, _ = _blocks(model)
+    c1 = np.zeros((4, _NX))
+    c2 = np.zeros((4, _NX))
+    c1[:, :_NQ] = St                           # travel δ_i = z_s,i − z_u,i
+    c2[:, _NQ:2 * _NQ] = St                    # its rate δ̇_i
+    fa, fb = _no_filter()
+    return PairRows(c1=c1, c2=c2, filter_a=fa, filter_b=fb, scales=scales, loop_input=None)
+
+
+def _rows_displacement_velocity(model: Any, dt: float, control: ControlParams,
+                                scales: tuple[float, float]) -> PairRows:
+    from .fuzzy import fuzzy_highpass_coefficients
+
+    T, _, _ = _blocks(model)
+    # High-passed corner body displacement as the kernel runs it (direct form II transposed,
+    # control.fuzzy.fuzzy_highpass_coefficients): y_k = b0·z_k + s_k, s_k+1 = b1·z_k − a1·y_k
+    # = (b1 − a1·b0)·z_k − a1·s_k, z = T·[z_s, θ, φ] the corner body displacement.
+    b, a = fuzzy_highpass_coefficients(getattr(control, "fuzzy_highpass_Hz", 0.1), dt)
+    b0, b1, a1 = float(b[0]), float(b[1]), float(a[1])
+    c1 = np.zeros((4, _NX + 4))
+    c1[:, :3] = b0 * T
+    c1[:, _NX:] = np.eye(4)
+    c2 = np.zeros((4, _NX + 4))
+    c2[:, _NQ:_NQ + 3] = T                     # corner body velocity
+    fb = np.zeros((4, _NX))
+    fb[:, :3] = (b1 - a1 * b0) * T
+    return PairRows(c1=c1, c2=c2, filter_a=-a1 * np.eye(4), filter_b=fb,
+                    scales=scales, loop_input=None)
+
+
+INPUT_PAIRS: dict[str, InputPair] = {
+    "velocity-acceleration": InputPair(
+        "velocity-acceleration", "corner body velocity ż_s,i (m/s)",
+        "corner body acceleration z̈_s,i (m/s²)", _rows_velocity_acceleration),
+    "deflection-rate": InputPair(
+        "deflection-rate", "suspension travel δ_i = z_s,i − z_u,i (m)", "travel rate δ̇_i (m/s)",
+        _rows_deflection_rate),
+    "displacement-velocity": InputPair(
+        "displacement-velocity", "high-passed corner body displacement z_s,i (m)",
+        "corner body velocity ż_s,i (m/s)", _rows_displacement_velocity),
+}
+"""Input pair → output rows. Adding a pair is one entry (and its rows function)."""
+
+
+def input_pair_of(control: ControlParams, pair: str | None = None) -> InputPair:
+    """The :class:`InputPair` named ``pair``, else ``control.fuzzy_inputs`` (else the default).
+
+    Raises
+    ------
+    ParameterError
+        An unknown pair name.
+    """
+    name = pair if pair is not None else getattr(control, "fuzzy_inputs", DEFAULT_INPUT_PAIR)
+    if name not in INPUT_PAIRS:
+        raise ParameterError(f"input pair {name!r} is not known; choose one of "
+                             + ", ".join(INPUT_PAIRS))
+    return INPUT_PAIRS[name]
+
+
+def _with_pair(params: Any, pair: str | None) -> Any:
+    """``params`` with ``control.fuzzy_inputs = pair`` (where the field exists)."""
+    if pair is None or getattr(params.control, "fuzzy_inputs", pair) == pair:
+        return params
+    return params.replace(control={"fuzzy_inputs": pair})
+
+
+def input_scales(params: Any, pair: str | None = None, cycle: Any = None
+                 ) -> tuple[float, float]:
+    """The scales (s1, s2) the kernel divides the two inputs by.
+
+    Explicit (``fuzzy_velocity_scale_m_per_s``, ``fuzzy_acceleration_scale_m_per_s2``), or,
+    where ``control.fuzzy_auto_scaling`` holds, :func:`evride.control.fuzzy.fuzzy_input_scales`
+    of ``cycle`` (then required).
+    """
+    params = _with_pair(params, pair)
+    c = params.control
+    if getattr(c, "fuzzy_auto_scaling", False):
+        if cycle is None:
+            raise ParameterError(
+                f"input pair {getattr(c, 'fuzzy_inputs', pair)!r} is auto-scaled "
+                "(control.fuzzy_input_scaling): the certificate needs the cycle")
+        from .fuzzy import fuzzy_input_scales
+
+        s1, s2 = fuzzy_input_scales(params, cycle)
+        return float(s1), float(s2)
+    return float(c.fuzzy_velocity_scale_m_per_s), float(c.fuzzy_acceleration_scale_m_per_s2)
+
+
+def pair_rows(params: Any, pair: str | None = None, *, cycle: Any = None,
+              scales: tuple[float, float] | None = None) -> PairRows:
+    """Output rows of the input pair for the active car of ``params`` (a Parameters).
+
+    ``scales`` overrides :func:`input_scales` (which needs ``cycle`` for auto scaling).
+    """
+    from ..suspension.fullcar import FullCarModel
+
+    ip = input_pair_of(params.control, pair)
+    params = _with_pair(params, ip.name)
+    model = FullCarModel.from_params(params.suspension, True, params.actuator)
+    sc = input_scales(params, ip.name, cycle) if scales is None else (
+        float(scales[0]), float(scales[1]))
+    return ip.rows(model, params.simulation.dt_s, params.control, sc)
+
+
+@nb.njit(cache=True)
+def _origin_gradients(tables: np.ndarray, h: float) -> np.ndarray:
+    n_cand = tables.shape[0]
+    out = np.empty((n_cand, 2, 2))
+    for p in range(n_cand):
+        t = tables[p]
+        s0 = surface_lookup(t, 0.0, 0.0)
+        out[p, 0, 0] = (surface_lookup(t, h, 0.0) - s0) / h
+        out[p, 0, 1] = (s0 - surface_lookup(t, -h, 0.0)) / h
+        out[p, 1, 0] = (surface_lookup(t, 0.0, h) - s0) / h
+        out[p, 1, 1] = (s0 - surface_lookup(t, 0.0, -h)) / h
+    return out
+
+
+def origin_gradients(tables: np.ndarray) -> np.ndarray:
+    """One-sided gradients of the interpolated surface at (0, 0), shape (P, 2, 2).
+
+    ``[p, k, 0]`` = ∂S/∂input_k+1 from the right (+), ``[p, k, 1]`` from the left (−). Where no
+    breakpoint is at 0 both sides agree; where one is (the default partition has p3 = 0) the
+    surface has a kink there and the two differ.
+    """
+    if np.ndim(tables) != 3:
+        raise ParameterError(f"tables of shape {np.shape(tables)} must be (P, 37, 2*m*m)")
+    table_points(tables)
+    return _origin_gradients(np.ascontiguousarray(tables, dtype=np.float64), _GRAD_STEP)
+
+
+def _discrete_plant(params: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ, Γ_u) of contact mode 0 at ``simulation.dt_s``, physical coordinates (18 states)."""
+    from ..suspension.discretize import discretize_mode
+    from ..suspension.fullcar import FullCarModel
+
+    model = FullCarModel.from_params(params.suspension, True, params.actuator)
+    phi, gu, *_ = discretize_mode(model, params.simulation.dt_s, 0)
+    return phi, gu
+
+
+def closed_loop_matrix(gradients: np.ndarray, rows: PairRows, phi: np.ndarray,
+                       gamma_u: np.ndarray, max_force_N: float, *,
+                       extrapolate: bool = True) -> np.ndarray:
+    """Discrete closed-loop matrices of linear corner controllers, shape (G, n, n).
+
+    Parameters
+    ----------
+    gradients : array_like, shape (G, 2)
+        ∂S/∂input1 and ∂S/∂input2 (normalised units) of each linear controller.
+    rows : PairRows
+        Outputs of the input pair.
+    phi, gamma_u : numpy.ndarray
+        Plant step (18, 18) and command input (18, 4) (contact mode 0, lag included).
+    max_force_N : float
+        F_max (F = −u·F_max).
+    extrapolate : bool
+        Mid-step extrapolation um_k = u_k + ½(u_k − u_k−1): adds u_k−1 as 4 states.
+
+    Returns
+    -------
+    numpy.ndarray
+        State [x (18), f (n_f), u_k−1 (4, with extrapolation)]: u_k = K·[x; f] with
+        K = −F_max·(g1/s1·C1 + g2/s2·C2), x_k+1 = Φ x_k + Γ_u·um_k.
+    """
+    g = np.atleast_2d(np.asarray(gradients, dtype=float))
+    nf = rows.n_filter
+    ne = _NX + nf
+    s1, s2 = rows.scales
+    K = -max_force_N * (g[:, 0, None, None] / s1 * rows.c1[None]
+                        + g[:, 1, None, None] / s2 * rows.c2[None])     # (G, 4, ne)
+    n = ne + (4 if extrapolate else 0)
+    M = np.zeros((g.shape[0], n, n))
+    M[:, :_NX, :_NX] = phi
+    if nf:
+        M[:, _NX:ne, :_NX] = rows.filter_b
+        M[:, _NX:ne, _NX:ne] = rows.filter_a
+    gain = 1.5 if extrapolate else 1.0
+    M[:, :_NX, :ne] += gain * np.einsum("ij,gjk->gik", gamma_u, K)
+    if extrapolate:
+        M[:, :_NX, ne:] = -0.5 * gamma_u
+        M[:, ne:, :ne] = K
+    return M
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """Admissibility of P candidates (:func:`certify_genes`).
+
+    Attributes
+    ----------
+    pair : str
+        Input pair.
+    loop_gain : numpy.ndarray, shape (P,)
+        Bound of the algebraic-loop gain (:func:`loop_gain`, "full"); 0 for a pair without a
+        feedthrough from the lag forces.
+    spectral_radius : numpy.ndarray, shape (P,)
+        Largest |eigenvalue| of the linearised discrete closed loop, over the one-sided
+        gradient combinations at the origin.
+    gradients : numpy.ndarray, shape (P, 2, 2)
+        :func:`origin_gradients`.
+    loop_ok, linear_ok, admissible : numpy.ndarray of bool, shape (P,)
+        g < 1, ρ < 1, and both.
+    """
+
+    pair: str
+    loop_gain: np.ndarray
+    spectral_radius: np.ndarray
+    gradients: np.ndarray
+    loop_ok: np.ndarray
+    linear_ok: np.ndarray
+    admissible: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of candidates P."""
+        return int(self.admissible.size)
+
+    def as_metrics(self) -> dict[str, np.ndarray]:
+        """Per-candidate arrays for a metrics dict (``certificate_*`` keys)."""
+        return {"certificate_rejected": ~self.admissible,
+                "certificate_loop_gain": self.loop_gain.copy(),
+                "certificate_spectral_radius": self.spectral_radius.copy()}
+
+
+def certify_tables(tables: np.ndarray, params: Any, *, pair: str | None = None,
+                   radius_limit: float = 1.0, cycle: Any = None,
+                   scales: tuple[float, float] | None = None) -> Certificate:
+    """Certificate of P compiled controllers (tables of :func:`control_tables`).
+
+    Parameters
+    ----------
+    tables : numpy.ndarray, shape (P, 37, 2·m·m)
+    params : Parameters
+        Suspension, actuator (lag), simulation (dt, extrapolation) and control (scales, F_max).
+    pair : str, optional
+        Input pair (default ``params.control.fuzzy_inputs``, else velocity-acceleration).
+    radius_limit : float
+        Admit ρ < radius_limit (default 1).
+    cycle : DriveCycle or RideSetup, optional
+        The run's cycle: needed for auto-scaled inputs (:func:`input_scales`).
+    scales : tuple of float, optional
+        The input scales (s1, s2) instead of :func:`input_scales`.
+    """
+    ip = input_pair_of(params.control, pair)
+    rows = pair_rows(params, ip.name, cycle=cycle, scales=scales)
+    phi, gu = _discrete_plant(params)
+    c = params.control
+    f_max = c.fuzzy_max_force_N
+    grads = origin_gradients(tables)
+    n_cand = grads.shape[0]
+    # the four one-sided combinations (input 1 side, input 2 side)
+    combos = np.stack([np.stack([grads[:, 0, a], grads[:, 1, b]], axis=-1)
+                       for a in (0, 1) for b in (0, 1)], axis=1)          # (P, 4, 2)
+    flat = combos.reshape(-1, 2)
+    M = closed_loop_matrix(flat, rows, phi, gu, f_max,
+                           extrapolate=params.simulation.command_midstep_extrapolation)
+    with np.errstate(all="ignore"):
+        rho = np.abs(np.linalg.eigvals(M)).max(axis=-1).reshape(n_cand, 4).max(axis=1)
+    rho = np.where(np.isfinite(rho), rho, np.inf)
+    if rows.loop_input == 2:
+        d2 = rows.feedthrough[1]
+        lam = float(np.linalg.norm(d2, 2))
+        g = f_max * _table_slopes(np.ascontiguousarray(tables, dtype=np.float64)) * lam \
+            / rows.scales[1]
+    elif rows.loop_input is None:
+        g = np.zeros(n_cand)
+    else:  # pragma: no cover - no pair has a feedthrough on input 1
+        raise ParameterError(f"input pair {ip.name!r}: no slope bound for input 1")
+    loop_ok = g < 1.0
+    linear_ok = rho < radius_limit
+    return Certificate(pair=ip.name, loop_gain=g, spectral_radius=rho, gradients=grads,
+                       loop_ok=loop_ok, linear_ok=linear_ok, admissible=loop_ok & linear_ok)
+
+
+def certify_genes(genes: np.ndarray, params: Any, *, pair: str | None = None,
+                  chunk: int = 256, radius_limit: float = 1.0, cycle: Any = None,
+                  scales: tuple[float, float] | None = None) -> Certificate:
+    """Certificate of P gene vectors: (a) algebraic-loop gain < 1 and (b) ρ < 1 at the origin.
+
+    Parameters
+    ----------
+    genes : array_like, shape (P, 15) or (15,)
+        GA genes (:func:`evride.control.fuzzy.gene_bounds`).
+    params : Parameters
+        The model parameters (see :func:`certify_tables`).
+    pair : str, optional
+        Input pair (default from ``params.control``).
+    chunk : int
+        Candidates compiled at a time (tables of 645 kB each at m = 33).
+    radius_limit : float
+        Admit ρ < radius_limit.
+    cycle, scales : optional
+        As in :func:`certify_tables` (the cycle is needed for auto-scaled inputs).
+
+    Returns
+    -------
+    Certificate
+
+    Notes
+    -----
+    No simulation: a decode, the compiled tables, their gradient at the origin and the
+    eigenvalues of a (22 × 22) matrix per one-sided gradient combination (about 1 ms per
+    candidate on one core). See docs/stability.md.
+    """
+    from .fuzzy import decode_genes
+
+    bp = decode_genes(genes)
+    n = params.control.fuzzy_surface_points
+    if scales is None:
+        scales = input_scales(params, input_pair_of(params.control, pair).name, cycle)
+    parts = [certify_tables(control_tables(bp[i:i + chunk], n), params, pair=pair,
+                            radius_limit=radius_limit, scales=scales)
+             for i in range(0, bp.shape[0], max(1, int(chunk)))]
+    if len(parts) == 1:
+        return parts[0]
+    cat = {k: np.concatenate([getattr(p, k) for p in parts])
+           for k in ("loop_gain", "spectral_radius", "gradients", "loop_ok", "linear_ok",
+                     "admissible")}
+    return Certificate(pair=parts[0].pair, **cat)
+
+
+def admissible_fraction(params: Any, *, n: int = 10_000, seed: int = 0,
+                        pair: str | None = None, cycle: Any = None) -> dict[str, Any]:
+    """Share of the gene box that is admissible (Monte Carlo, ``n`` uniform genes, seeded).
+
+    ``cycle`` is needed for an auto-scaled pair (:func:`input_scales`).
+
+    Returns
+    -------
+    dict
+        ``pair``, ``n``, ``seed``, ``loop_ok``, ``linear_ok``, ``admissible`` (fractions),
+        their binomial standard errors ``*_se``, and quantiles of ρ and g.
+    """
+    from .fuzzy import gene_bounds
+
+    lo, hi = gene_bounds()
+    rng = np.random.default_rng(seed)
+    genes = lo + (hi - lo) * rng.random((int(n), lo.size))
+    sc = input_scales(params, input_pair_of(params.control, pair).name, cycle)
+    cert = certify_genes(genes, params, pair=pair, scales=sc)
+    out: dict[str, Any] = {"pair": cert.pair, "n": int(n), "seed": int(seed),
+                           "scales": list(sc)}
+    for k in ("loop_ok", "linear_ok", "admissible"):
+        f = float(np.mean(getattr(cert, k)))
+        out[k] = f
+        out[k + "_se"] = math.sqrt(max(f * (1 - f), 0.0) / n)
+    q = (0.0, 0.5, 0.99, 1.0)
+    out["spectral_radius_quantiles"] = dict(zip(("min", "median", "p99", "max"),
+                                                np.quantile(cert.spectral_radius, q).tolist(),
+                                                strict=True))
+    out["loop_gain_quantiles"] = dict(zip(("min", "median", "p99", "max"),
+                                          np.quantile(cert.loop_gain, q).tolist(), strict=True))
+    return out

@@ -172,7 +172,45 @@ class StudyEvaluator:
             raise ParameterError(f"genes of shape {np.shape(genes)} must be (P, {lo.size})")
         if not np.all(np.isfinite(g)):
             raise ParameterError("genes must be finite")
+        if getattr(self.params.optimizer, "certificate", False):
+            return self._evaluate_certified(g)
         return self.evaluate(make("fuzzy", self.params, genes=g))
+
+    def _evaluate_certified(self, g: np.ndarray) -> dict[str, np.ndarray]:
+        """``optimizer.certificate``: simulate only the admissible candidates.
+
+        The others (:func:`evride.control.stability.certify_genes`) get ``diverged`` True
+        (hence the divergence penalty in J) and NaN metrics, without a simulation; every
+        candidate carries the ``certificate_*`` keys (``certificate_rejected``, the loop gain
+        and the spectral radius).
+        """
+        from ..control import make
+        from ..control.stability import certify_genes
+
+        cert = certify_genes(g, self.params, cycle=self.cycle)
+        ok = cert.admissible
+        n = g.shape[0]
+        if ok.all():
+            out = self.evaluate(make("fuzzy", self.params, genes=g))
+        else:
+            # the metric keys: from the admitted candidates, or (none admitted) from one run of
+            # the non-optimised controller, once per evaluator
+            sim = g[ok] if ok.any() else self.default_genes()[None, :]
+            sub = self.evaluate(make("fuzzy", self.params, genes=sim))
+            out = {}
+            for k, v in sub.items():
+                v = np.asarray(v)
+                if v.dtype == bool:
+                    full = np.ones(n, dtype=bool) if k == "diverged" else np.zeros(n, dtype=bool)
+                elif np.issubdtype(v.dtype, np.integer):
+                    full = np.full(n, -1, dtype=v.dtype)
+                else:
+                    full = np.full(n, np.nan, dtype=float)
+                if ok.any():
+                    full[ok] = v
+                out[k] = full
+        out.update(cert.as_metrics())
+        return out
 
     def evaluate(self, batch: ControllerBatch) -> dict[str, np.ndarray]:
         """Metrics of a batch of P controllers (dict of arrays of shape (P,)).

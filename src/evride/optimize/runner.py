@@ -34,6 +34,9 @@ from .progress import GenerationRecord, ProgressReporter, make_progress
 __all__ = ["HISTORY_COLUMNS", "OptimizationResult", "optimize_controller"]
 
 HISTORY_COLUMNS = ("generation", "best_J", "mean_J", "n_evals", "elapsed_s", "evals_per_s")
+#: extra history column of a run with ``optimizer.certificate``: candidates of the generation
+#: rejected by the stability certificate (penalised, not simulated)
+REJECTED_COLUMN = "n_rejected"
 RESULT_NAME = "result.json"
 
 
@@ -144,7 +147,7 @@ class OptimizationResult:
             obj = json.loads(path.read_text(encoding="utf-8"))
             if obj.get("format") != "evride-optimization-result":
                 raise ValueError("wrong format tag")
-            hist = pd.DataFrame(obj["history"], columns=list(HISTORY_COLUMNS))
+            hist = pd.DataFrame(obj["history"], columns=_history_columns(obj["history"]))
             return cls(
                 best_genes=np.asarray(obj["best_genes"], dtype=float),
                 best_J=float(obj["best_J"]),
@@ -220,6 +223,14 @@ def _make_algorithm(pop_size: int, default: np.ndarray, params: Parameters) -> A
     )
 
 
+def _history_columns(rows: list[dict[str, Any]]) -> list[str]:
+    """HISTORY_COLUMNS, plus ``n_rejected`` when the rows carry it (certificate runs)."""
+    cols = list(HISTORY_COLUMNS)
+    if rows and REJECTED_COLUMN in rows[0]:
+        cols.append(REJECTED_COLUMN)
+    return cols
+
+
 def _check_int(name: str, value: Any, lo: int) -> int:
     if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < lo:
         raise ParameterError(f"{name}={value!r} must be an integer >= {lo}")
@@ -259,6 +270,7 @@ def _settings(evaluator: GeneEvaluator, params: Parameters, pop_size: int, n_gen
         "gene_lower": lo.tolist(),
         "gene_upper": hi.tolist(),
         "default_genes": default.tolist(),
+        **({"certificate": True} if getattr(opt, "certificate", False) else {}),
         "evaluator_fingerprint": evaluator.fingerprint(),
         "pymoo_version": pymoo.__version__,
         "evride_version": __version__,
@@ -412,6 +424,13 @@ def optimize_controller(
             ref_metrics = dict(ckpt.reference_metrics)
         else:
             ref_raw = exe.evaluate(default[None, :])
+            if bool(np.atleast_1d(ref_raw.get("certificate_rejected", False))[0]):
+                raise ParameterError(
+                    "the non-optimised controller is not admissible by the stability "
+                    "certificate (spectral radius "
+                    f"{float(np.atleast_1d(ref_raw['certificate_spectral_radius'])[0]):.4f}, loop "
+                    f"gain {float(np.atleast_1d(ref_raw['certificate_loop_gain'])[0]):.3f}); "
+                    "change the fuzzy scales or set optimizer.certificate = false")
             ref = reference if reference is not None else ObjectiveReference.from_metrics(ref_raw)
             ref_metrics = _scalar_dict(ref_raw)
         ref_terms = _scalar_dict(objective_terms(ref_metrics, ref, params.objective))
@@ -459,7 +478,11 @@ def optimize_controller(
                                       mean_J=float(F.mean()), n_evals=n_evals,
                                       elapsed_s=elapsed,
                                       evals_per_s=len(infills) / dt if dt > 0 else math.inf)
-            history.append(record.as_dict())
+            row = record.as_dict()
+            if settings.get("certificate"):
+                rej = infills.get(METRIC_PREFIX + "certificate_rejected")
+                row[REJECTED_COLUMN] = int(np.sum(np.asarray(rej, dtype=float) > 0))
+            history.append(row)
             if _stalled([r["best_J"] for r in history], opt.stall_generations,
                         opt.stall_tolerance):
                 stop_reason = "stall"
@@ -510,7 +533,7 @@ def _build_result(pop: Any, history: list[dict[str, Any]], ref: ObjectiveReferen
             name = k[len(METRIC_PREFIX):]
             best_metrics[name] = bool(v[0]) if name == "diverged" else float(v[0])
     best_metrics["objective"] = float(F[0])
-    hist = pd.DataFrame(history, columns=list(HISTORY_COLUMNS))
+    hist = pd.DataFrame(history, columns=_history_columns(history))
     return OptimizationResult(
         best_genes=X[0].copy(), best_J=float(F[0]), best_terms=best_terms,
         best_metrics=best_metrics, history=hist, final_population_genes=X,

@@ -55,6 +55,12 @@ class OptimizerParams:
         uniform in the gene box; the non-optimised genes themselves are always included).
     initial_local_spread : float
         Standard deviation of those perturbations in gene units (the box is [0, 1]).
+    certificate : bool
+        Check each candidate with the stability certificate before simulating it
+        (:func:`evride.control.stability.certify_genes`: algebraic-loop gain < 1 and spectral
+        radius < 1 of the closed loop linearised at the origin). An inadmissible candidate is
+        not simulated; it gets ``objective.divergence_penalty`` and is counted in the
+        history (``n_rejected``). Default off (docs/stability.md).
     """
 
     population_size: int = 40
@@ -66,6 +72,7 @@ class OptimizerParams:
     crossover_prob: float = 0.9
     initial_local_fraction: float = 0.5
     initial_local_spread: float = 0.03
+    certificate: bool = False
 
     def __post_init__(self) -> None:
         for name, lo in (("population_size", 2), ("generations", 1), ("stall_generations", 1)):
@@ -77,3 +84,6 @@ class OptimizerParams:
         check_range(self, "crossover_prob", 0.0, 1.0)
         check_range(self, "initial_local_fraction", 0.0, 1.0)
         check_range(self, "initial_local_spread", 0.0, 1.0)
+        if not isinstance(self.certificate, bool):
+            raise ParameterError(
+                f"OptimizerParams.certificate={self.certificate!r} must be true or false")
