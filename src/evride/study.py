@@ -173,8 +173,8 @@ def _resume_dir(ga_dir: Path) -> Path | None:
 
 
 def _optimise(evaluator: Any, params: Parameters, *, ga_seed: int, ga_dir: Path, label: str,
-              population: int, generations: int, progress: Any, executor: Any
-              ) -> tuple[Any, bool]:
+              population: int, generations: int, progress: Any, executor: Any,
+              reference: Any = None) -> tuple[Any, bool]:
     """One GA run checkpointed in ``ga_dir``, resumed from there when a checkpoint exists.
 
     Returns the result and whether it was resumed. A checkpoint of other settings (e.g. a
@@ -192,7 +192,7 @@ def _optimise(evaluator: Any, params: Parameters, *, ga_seed: int, ga_dir: Path,
         return optimize_controller(evaluator, params, seed=ga_seed, out_dir=ga_dir,
                                    resume=resume_from, progress=_progress_for(progress, label),
                                    executor=executor, generations=generations,
-                                   population=population)
+                                   population=population, reference=reference)
 
     try:
         return run(resume), resume is not None
@@ -473,7 +473,8 @@ def _run_robustness(loaded: Mapping[str, Any], params: Parameters,
         try:
             jopt, resumed = _optimise(jev, params, ga_seed=seed, ga_dir=out / "_joint" / "ga",
                                       label="all cycles", population=population,
-                                      generations=generations, progress=progress, executor=ex)
+                                      generations=generations, progress=progress, executor=ex,
+                                      reference=jev.reference)
         finally:
             if ex is not None:
                 ex.close()

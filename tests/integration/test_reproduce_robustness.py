@@ -45,6 +45,10 @@ def test_diagonal_exactly_one_and_joint_row(study):
                 s["results"][e["run_on"]]["ga"]["best_J"], rel=1e-12)
         assert np.isfinite(e["relative"]["J"])
     assert block["joint"]["n_generations"] >= 1
+    # the joint GA's J is the plain sum of each cycle's J (unit reference): at the
+    # non-optimised controller it is the sum of the cycles' non-optimised J
+    assert block["joint"]["reference_J"] == pytest.approx(
+        sum(s["results"][c]["runs"]["non_op"]["objective"]["J"] for c in NAMES), rel=1e-9)
     df = pd.read_csv(study / "robustness.csv")
     assert list(df.columns) == list(ROBUSTNESS_COLUMNS) and len(df) == 6
     diag = df[df["tuned_on"] == df["run_on"]]
