@@ -19,8 +19,10 @@ signals per cycle interval (1 Hz).
 
 from __future__ import annotations
 
+import math
 import os
 import platform
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -275,7 +277,14 @@ class Simulation:
         return self._setup
 
     def run(self) -> Result:
-        """Simulate; returns a :class:`Result` with ride and energy series and metrics."""
+        """Simulate; returns a :class:`Result` with ride and energy series and metrics.
+
+        A run that diverges (the closed loop left the kernel's bounds, see
+        :mod:`evride.suspension.kernel`: a non-finite state, |travel| > 10 m, tyre
+        compression > 200 × static or |corner body acceleration| > 100 g) prints one
+        warning line on stderr with the time, keeps its ride signals NaN from that time on,
+        and has NaN ride metrics with ``diverged`` True; it never raises.
+        """
         from .coupling import candidate_metrics, couple
         from .powertrain import traction_power
         from .suspension import run_ride_single
@@ -284,6 +293,12 @@ class Simulation:
         series = run_ride_single(self.ride_setup(), batch,
                                  output_dt_s=self.params.simulation.output_dt_s)
         ride_m = series.metrics
+        if bool(ride_m.diverged[0]):
+            t_div = float(ride_m.divergence_time_s[0])
+            when = f"t = {t_div:.3f} s" if math.isfinite(t_div) else "an unknown time"
+            print(f"evride: warning: the {batch.name} run on {self.cycle.name} diverged at "
+                  f"{when} (a state left its physical bounds); its ride signals are NaN from "
+                  "then on and its ride metrics NaN", file=sys.stderr)
         act = np.atleast_2d(np.asarray(_get(ride_m, "actuator_electric_power_interval_W"),
                                        dtype=float))
         traction = traction_power(self.cycle, self.params)

@@ -316,7 +316,11 @@ def test_divergence_is_flagged_not_raised(rough: RideSetup) -> None:
     default = run_ride_batch(rough, stable.select(0))
     assert m.ride_index_m_s2[0] == pytest.approx(default.ride_index_m_s2[0], rel=1e-9)
     ser = run_ride_single(rough, mixed.select(1))
-    assert ser.metrics.diverged[0] and np.all(np.isfinite(ser.signals["z_body_m"]))
+    assert ser.metrics.diverged[0]
+    after = ser.time_s >= ser.metrics.divergence_time_s[0]
+    assert after.any() and not after.all()
+    assert np.all(np.isnan(ser.signals["z_body_m"][after]))  # NaN, not zeros, after divergence
+    assert np.all(np.isfinite(ser.signals["z_body_m"][~after]))
 
 
 @pytest.mark.slow

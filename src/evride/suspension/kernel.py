@@ -37,8 +37,18 @@ Step k (t_k = k·dt), per candidate:
 4. exact update x_k+1 (:mod:`.discretize`): in contact mode 0 the symmetric and antisymmetric
    blocks with the road increment shared by the chunk; a candidate with a wheel in the air
    takes the dense matrices of its mode; the lag in closed form F_k+1 = e·F_k + (1 − e)·u;
-5. divergence check: a non-finite state or |z_s| > 1 m or |z_u,i| > 1 m flags the candidate;
-   its state is held at zero and it stops accumulating (never raises).
+5. divergence check, on the outputs of x_k (stage 1, before anything of step k is metered):
+   a candidate diverges when a state is not finite, or at any corner |travel| > 10 m
+   (:data:`DIVERGED_TRAVEL_M`), a tyre compressed by more than 200 × its static deflection
+   Δ0_i (:data:`DIVERGED_TYRE_FACTOR`, ≈ 3.5 m) or |corner body acceleration| > 100 g
+   (:data:`DIVERGED_ACCEL_M_S2`). Relative bounds: the road height (metres on class F–H) does
+   not enter, so the passive car on any ISO class does not trip them (the former
+   |z_s|, |z_u,i| > 1 m did). They are generous because the linear car without bump stops
+   reaches absurd but bounded excursions on class H (measured, passive, 600 s of WLTC and
+   120 s at 30 m/s: travel 3.3 m, tyre compression 62·Δ0, wheel flights 12 m, 17 g); a
+   runaway loop grows exponentially and crosses them within milliseconds. The candidate is
+   flagged at t_k, stops accumulating, and its state is held at zero from the next step on
+   (never raises).
 
 Only IEEE operations in a fixed order per candidate, no fast-math, no reductions across
 candidates: a candidate's numbers do not depend on the batch it is in or its position.
@@ -73,6 +83,9 @@ __all__ = [
     "ACC_TYRE2",
     "ACT",
     "CORNER_ROWS",
+    "DIVERGED_ACCEL_M_S2",
+    "DIVERGED_TRAVEL_M",
+    "DIVERGED_TYRE_FACTOR",
     "N_ACC",
     "N_ACT",
     "SIGNAL_NAMES",
@@ -134,6 +147,11 @@ SIGNAL_NAMES = (
     + tuple(s.format(c=c) for c in CORNERS for s in _CORNER_SIGNALS)
     + _TOTAL_SIGNALS
 )
+#: Divergence bounds (stage 5): |travel| (m), tyre compression / Δ0, |corner acceleration|
+#: (m/s²).
+DIVERGED_TRAVEL_M = 10.0
+DIVERGED_TYRE_FACTOR = 200.0
+DIVERGED_ACCEL_M_S2 = 100.0 * 9.80665
 _NB = len(_BODY_SIGNALS)
 _NC = len(_CORNER_SIGNALS)
 _NT0 = _NB + 4 * _NC
@@ -664,20 +682,28 @@ def _lag(F, um, decay, gain, pc):  # pragma: no cover
 
 
 @nb.njit(**_JIT)
-def _check(xn, F, ok, pc):  # pragma: no cover
-    """Stage 5: ok[p] = 1 if candidate p's new state is finite with |z_s|, |z_u,i| <= 1 m."""
+def _check(tr, ext, dd, corner, ok, pc):  # pragma: no cover
+    """Stage 5: ok[p] = 1 if candidate p's outputs at t_k are within the divergence bounds.
+
+    ``ext`` = z_u − z_r is the deviation of the tyre from its static compression Δ0
+    (negative: compressed further). A wheel's height above the road is not bounded (the
+    travel is); NaN in ``ext`` fails its comparison.
+
+    Every state enters the travel, the tyre deflection or (through the suspension and
+    actuator forces) the corner accelerations, so a NaN or inf anywhere fails a comparison.
+    """
+    t0 = DIVERGED_TYRE_FACTOR * corner[6, 0]
+    t1 = DIVERGED_TYRE_FACTOR * corner[6, 1]
+    t2 = DIVERGED_TYRE_FACTOR * corner[6, 2]
+    t3 = DIVERGED_TYRE_FACTOR * corner[6, 3]
     n_bad = 0
     for p in range(pc):
-        zfl = xn[2, p] + xn[9, p]
-        zfr = xn[2, p] - xn[9, p]
-        zrl = xn[3, p] + xn[10, p]
-        zrr = xn[3, p] - xn[10, p]
-        big = max(max(abs(xn[0, p]), abs(zfl)), max(max(abs(zfr), abs(zrl)), abs(zrr)))
-        rest = ((((xn[1, p] + xn[4, p]) + (xn[5, p] + xn[6, p]))
-                 + ((xn[7, p] + xn[8, p]) + (xn[11, p] + xn[12, p])))
-                + (xn[13, p] + ((F[0, p] + F[1, p]) + (F[2, p] + F[3, p]))))
-        # NaN fails both comparisons; & (not `and`) keeps the loop branch-free.
-        good = (big <= 1.0) & (abs(rest) < np.inf)
+        trv = max(max(abs(tr[0, p]), abs(tr[1, p])), max(abs(tr[2, p]), abs(tr[3, p])))
+        acc = max(max(abs(dd[0, p]), abs(dd[1, p])), max(abs(dd[2, p]), abs(dd[3, p])))
+        # NaN fails every comparison; & (not `and`) keeps the loop branch-free.
+        good = ((trv <= DIVERGED_TRAVEL_M) & (acc <= DIVERGED_ACCEL_M_S2)
+                & (-ext[0, p] <= t0) & (-ext[1, p] <= t1)
+                & (-ext[2, p] <= t2) & (-ext[3, p] <= t3))
         ok[p] = 1.0 if good else 0.0
         n_bad += 0 if good else 1
     return n_bad
@@ -886,6 +912,15 @@ def ride_kernel(
             n_air = _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc)
             if not liftoff:
                 n_air = 0
+            # 5. divergence of x_k: flag before step k is metered (the state is zeroed after
+            # the update below), never raise
+            if _check(tr, ext, dd, corner, ok, pc) > 0:
+                for p in range(pc):
+                    if ok[p] == 0.0 and alive[p] != 0.0:
+                        alive[p] = 0.0
+                        diverged_out[c0 + p] = 1
+                        div_step_out[c0 + p] = k
+                        n_dead += 1
             if hp_on:
                 _highpass(x, corner, hp, hps, hpy, k == 0, pc)
             # 2. command and held value
@@ -933,14 +968,7 @@ def ride_kernel(
                 _plant_dense(x, xn, F, um, mode, sym_ok, phi_m, gu_m, gr0_m, gr1_m, gc_m,
                              zk, zk1, pc)
             _lag(F, um, lag_decay, lag_gain, pc)
-            # 5. divergence: flag, freeze, never raise
-            if _check(xn, F, ok, pc) > 0:
-                for p in range(pc):
-                    if ok[p] == 0.0 and alive[p] != 0.0:
-                        alive[p] = 0.0
-                        diverged_out[c0 + p] = 1
-                        div_step_out[c0 + p] = k
-                        n_dead += 1
+            # hold the diverged candidates at rest
             if n_dead > 0:
                 _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc)
                 if hp_on:

@@ -183,8 +183,12 @@ class RideMetrics:
     tyre_load_rms_N : numpy.ndarray
         RMS over time and the four wheels of the dynamic tyre load (deviation from static).
     diverged : numpy.ndarray of bool
+        The candidate left the bounds of :mod:`.kernel` (stage 5): a non-finite state,
+        |travel| > 10 m, tyre compression > 200 × static or |corner body acceleration| >
+        100 g.
     divergence_time_s : numpy.ndarray
-        Time at which a candidate diverged (NaN if it did not).
+        Time t_k of the first state outside the bounds (NaN if it did not diverge); the
+        recorded signals of :func:`run_ride_single` are NaN from there on.
     actuator_electric_power_interval_W : numpy.ndarray, shape (P, N − 1)
         Mean actuator electric power of each drive-cycle interval (W, + drawn from the
         battery); energy-exact: Σ mean·Δt = actuator_energy_electric_J.
@@ -489,6 +493,9 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,
         acc, pint, div, div_step,
     )
+    if n_rec and div[0]:
+        # Candidate 0 is the recorded one: nothing after its divergence is a state of the car.
+        rec[np.arange(n_rec) * rec_stride >= div_step[0]] = np.nan
     return _metrics(setup, acc, pint, div.astype(bool), div_step), rec
 
 
@@ -546,7 +553,7 @@ def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.n
     pint = np.where(diverged[:, None], 0.0, pint)
     return RideMetrics(
         **vals, diverged=diverged,
-        divergence_time_s=np.where(diverged, div_step * dt + dt, np.nan),
+        divergence_time_s=np.where(diverged, div_step * dt, np.nan),
         actuator_electric_power_interval_W=pint,
     )
 
