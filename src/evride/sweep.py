@@ -698,7 +698,9 @@ def _read_record(path: Path, point_id: str) -> dict[str, Any] | None:
     if not isinstance(obj, dict) or obj.get("format") != POINT_FORMAT \
             or obj.get("point_id") != point_id or not isinstance(obj.get("metrics"), dict):
         return None
-    return obj["metrics"]
+    # JSON carries non-finite metrics as null (io.json_safe); a reused point must give the
+    # same table as a computed one, so null comes back as NaN.
+    return {k: float("nan") if v is None else v for k, v in obj["metrics"].items()}
 
 
 def run_sweep(spec: SweepSpec, out_dir: str | Path, *, client: Client | None = None,
