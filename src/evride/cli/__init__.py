@@ -16,8 +16,8 @@ from .. import __version__
 from ..errors import EvrideError
 
 # order = order in --help
-_COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "reproduce", "report", "sweep",
-             "lifetime", "config")
+_COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "calibrate", "reproduce",
+             "report", "sweep", "lifetime", "config")
 _COMMANDS += ("sensitivity",)  # evride sensitivity (issue 15)
 
 

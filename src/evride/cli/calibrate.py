@@ -1,0 +1,88 @@
+"""``evride calibrate``: fit road roughness and fuzzy scales to targets (docs/calibrate.md)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from .. import cycles as _cycles
+from ._common import (
+    add_config_option,
+    add_output_options,
+    add_seed_option,
+    params_from_args,
+    positive_float,
+    positive_int,
+    print_json,
+)
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``calibrate`` sub-command."""
+    from ..calibrate.targets import builtin_target_names
+
+    p = sub.add_parser(
+        "calibrate", help="fit road roughness and fuzzy scales to target metrics",
+        description="Fit scenario parameters (road Gd(n0), waviness, fuzzy force scale F_max, "
+                    "fuzzy velocity scale) by bounded least squares in ln space so that the "
+                    "non-optimised fuzzy car reaches target metrics (ride index, max travel, "
+                    "actuator power) per cycle; fit each target group alone too and report "
+                    "which targets cannot be met together. Writes calibration.csv/.json and "
+                    "calibrated.toml (a --config file) into --out; --resume replays a run's "
+                    "evaluations.")
+    p.add_argument("--targets", required=True, metavar="NAME|FILE",
+                   help="target set: " + ", ".join(builtin_target_names())
+                        + " (bundled: paper Table 5, Non-OP) or a TOML file")
+    p.add_argument("--cycle", action="append", default=None, metavar="CYCLE",
+                   help="fit on this cycle (repeatable; default: every cycle of the target "
+                        "set, udds, nedc and wltc3b for 'paper')")
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="use only the first S seconds of each cycle (quick runs)")
+    p.add_argument("--max-evaluations", type=positive_int, default=None, metavar="N",
+                   help="least-squares function evaluations per fit (default from the target "
+                        "set's [fit] table, 40)")
+    p.add_argument("--joint-only", action="store_true",
+                   help="skip the fits of each target group alone (no contradiction check)")
+    p.add_argument("--resume", metavar="DIR", default=None,
+                   help="replay the evaluations of the run in DIR (same settings required) "
+                        "and continue it")
+    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_seed_option(p)
+    add_config_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``evride calibrate``."""
+    from ..calibrate import calibrate, load_targets
+    from ..calibrate.report import make_calibration_progress, print_report, write_outputs
+    from ..errors import ParameterError
+    from ._common import check_out_dir
+
+    out = args.out if args.out is not None else args.resume
+    check_out_dir(out, staged=False)  # a bad --out fails before any work
+    params = params_from_args(args)
+    tset = load_targets(args.targets)
+    names = args.cycle if args.cycle else list(tset.cycles)
+    cycles = {}
+    for n in names:
+        c = _cycles.load(n)
+        if c.name in cycles:
+            raise ParameterError(f"--cycle {n!r} repeats cycle {c.name!r}")
+        cycles[c.name] = c.head(args.duration) if args.duration is not None else c
+    tset = tset.for_cycles(list(cycles)).with_max_evaluations(args.max_evaluations)
+    if args.joint_only:
+        tset = dataclasses.replace(tset, fit=dataclasses.replace(tset.fit, groups=False))
+    progress = make_calibration_progress(False if (args.quiet or args.json) else None)
+    result = calibrate(tset, params, cycles, seed=args.seed, out_dir=out, resume=args.resume,
+                       progress=progress)
+    summary = result.to_dict()
+    summary["out"] = None if out is None else str(out)
+    if out is not None:
+        write_outputs(result, out, summary)
+    if args.json:
+        print_json(summary)
+    else:
+        print_report(result, out)
+    return 0
