@@ -255,6 +255,34 @@ def test_per_candidate_fuzzy_scales_in_one_call(rough: RideSetup,
         run_ride_batch(rough, dataclasses.replace(base, velocity_scale_m_per_s=[1, 1, 0, 1]))
 
 
+def test_recorded_fuzzy_command_is_surface_lookup_bit_for_bit(rough: RideSetup,
+                                                             genes64: np.ndarray) -> None:
+    # The kernel's staged fuzzy lookup (_fuzzy_place, _fuzzy_gather, _fuzzy_divide) gives the
+    # scalar control.fuzzy.surface_lookup's u bit for bit (the claim of kernel.py's notes):
+    # command_{c}_N = −F_max·S(v_corner·/v_s, a_corner·/a_s) on the recorded inputs.
+    batch = dataclasses.replace(fuzzy_batch(genes64[5], rough.params.control),
+                                auto_input_scales=False, fuzzy_inputs=0,
+                                velocity_scale_m_per_s=np.array([0.21]),
+                                acceleration_scale_m_per_s2=np.array([3.7]),
+                                max_force_N=np.array([900.0]))
+    ser = run_ride_single(rough, batch, output_dt_s=rough.dt_s)
+    table = np.ascontiguousarray(batch.surfaces[0])
+    inv_vs = 1.0 / batch.velocity_scale_m_per_s[0]
+    inv_as = 1.0 / batch.acceleration_scale_m_per_s2[0]
+    neg_fmax = -batch.max_force_N[0]
+    for c in CORNERS:
+        v = ser.signals[f"v_corner_{c}_m_s"]
+        a = ser.signals[f"a_corner_{c}_m_s2"]
+        expect = np.array([neg_fmax * fuzzy.surface_lookup(table, float(x * inv_vs),
+                                                           float(y * inv_as))
+                           for x, y in zip(v, a, strict=True)])
+        got = ser.signals[f"command_{c}_N"]
+        assert np.all(np.isfinite(got)) and np.ptp(got) > 0
+        np.testing.assert_array_equal(got, expect, err_msg=c)
+        # some of the run lies in the outer segments and at the clip of the inputs
+        assert np.any(np.abs(v * inv_vs) > 0.5)
+
+
 def test_setup_pickles(rough: RideSetup) -> None:
     clone = pickle.loads(pickle.dumps(rough))
     batch = ControllerBatch.skyhook(900.0)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params.control import DEFAULT_MF_BREAKPOINTS, FUZZY_INPUT_PAIRS, ControlParams
+from ..suspension.layout import FZ_BP, FZ_SCALE, FZ_SEGMENTS, FZ_START, FZ_STEPS, FZ_TABLE_ROWS
 from .base import FUZZY, ControllerBatch
 
 __all__ = [
@@ -410,17 +411,16 @@ def control_surfaces(breakpoints: np.ndarray, n_points: int) -> np.ndarray:
 
 
 # --- segment-pair tables (kink-aligned triangular interpolation) ---------------------------
-N_SEGMENTS = 6
+N_SEGMENTS = FZ_SEGMENTS
 """Segments of an input axis: [−1, p1], [p1, p2], …, [p5, 1]."""
 
-TABLE_ROWS = 1 + N_SEGMENTS * N_SEGMENTS
+TABLE_ROWS = FZ_TABLE_ROWS
 """Rows of one candidate's tables: row 0 breakpoints, rows 1 … 36 the segment pairs."""
 
-# Row 0 of a candidate's tables (see control_tables): the breakpoints, then what the lookup
-# would otherwise recompute per call (m − 1, and start and node scale of every segment).
-_R0_STEPS = 10
-_R0_START = (11, 23)
-_R0_SCALE = (17, 29)
+# Row 0 of a candidate's tables (see control_tables) is a header: the breakpoints (FZ_BP),
+# then what the lookup would otherwise recompute per call (m − 1 at FZ_STEPS, and start and
+# node scale of every segment, FZ_START and FZ_SCALE); its one home is evride.suspension.layout,
+# which the kernel's copy of it reads too.
 
 
 def _check_table_points(m: int) -> int:
@@ -474,15 +474,15 @@ def _tables(bps: np.ndarray, m: int, rules: np.ndarray) -> np.ndarray:
     for p in nb.prange(n_cand):
         bp = bps[p]
         r0 = out[p, 0]
-        r0[_R0_STEPS] = m - 1
+        r0[FZ_STEPS] = m - 1
         for v in range(2):
             lo = -1.0
             for k in range(N_SEGMENTS):
                 hi = bp[v, k] if k < 5 else 1.0
                 if k < 5:
-                    r0[5 * v + k] = hi
-                r0[_R0_START[v] + k] = lo
-                r0[_R0_SCALE[v] + k] = (m - 1) / (hi - lo)
+                    r0[FZ_BP[v] + k] = hi
+                r0[FZ_START[v] + k] = lo
+                r0[FZ_SCALE[v] + k] = (m - 1) / (hi - lo)
                 lo = hi
         alpha = np.empty(5)
         q = bp[2].copy()
@@ -601,13 +601,15 @@ def surface_lookup(table: np.ndarray, x: float, y: float) -> float:
     y = min(max(y, -1.0), 1.0)
     # 2-D indexing only: a row view would cost a reference-count round trip per call
     t = table
-    i = (int(x > t[0, 0]) + int(x > t[0, 1]) + int(x > t[0, 2]) + int(x > t[0, 3])
-         + int(x > t[0, 4]))
-    j = (int(y > t[0, 5]) + int(y > t[0, 6]) + int(y > t[0, 7]) + int(y > t[0, 8])
-         + int(y > t[0, 9]))
-    fx = (x - t[0, _R0_START[0] + i]) * t[0, _R0_SCALE[0] + i]
-    fy = (y - t[0, _R0_START[1] + j]) * t[0, _R0_SCALE[1] + j]
-    steps = int(t[0, _R0_STEPS])  # m − 1
+    b0 = FZ_BP[0]
+    b1 = FZ_BP[1]
+    i = (int(x > t[0, b0]) + int(x > t[0, b0 + 1]) + int(x > t[0, b0 + 2])
+         + int(x > t[0, b0 + 3]) + int(x > t[0, b0 + 4]))
+    j = (int(y > t[0, b1]) + int(y > t[0, b1 + 1]) + int(y > t[0, b1 + 2])
+         + int(y > t[0, b1 + 3]) + int(y > t[0, b1 + 4]))
+    fx = (x - t[0, FZ_START[0] + i]) * t[0, FZ_SCALE[0] + i]
+    fy = (y - t[0, FZ_START[1] + j]) * t[0, FZ_SCALE[1] + j]
+    steps = int(t[0, FZ_STEPS])  # m − 1
     a = min(int(fx), steps - 1)
     b = min(int(fy), steps - 1)
     u = fx - a

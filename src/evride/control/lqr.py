@@ -189,15 +189,16 @@ def lqr_design(susp: SuspensionParams, actuator: ActuatorParams,
         raise ParameterError(f"LQR weights {(qa, qd, qu)}: the gain does not stabilise the "
                              f"loop (max Re λ = {float(np.max(eig.real)):.3g} 1/s)")
     from ..suspension.discretize import kernel_transform
+    from ..suspension.layout import LAG0, N_DOF, N_PLANT, N_STATE
 
     T = kernel_transform()
-    gk = np.empty((4, 18))
-    gk[:, :14] = K[:, :14] @ T
-    gk[:, 14:] = K[:, 14:]
+    gk = np.empty((4, N_STATE))
+    gk[:, :LAG0] = K[:, :N_PLANT] @ T
+    gk[:, LAG0:] = K[:, LAG0:]
     # x_r in kernel coordinates: positions Π z, velocities 0
-    xr = np.zeros((14, 4))
-    xr[:7] = road_static
-    rk = gk[:, :14] @ np.linalg.solve(T, xr)
+    xr = np.zeros((N_PLANT, 4))
+    xr[:N_DOF] = road_static
+    rk = gk[:, :LAG0] @ np.linalg.solve(T, xr)
     return LqrDesign(gain=K, road_static=road_static, gain_kernel=np.ascontiguousarray(gk),
                      road_gain_kernel=np.ascontiguousarray(rk), riccati=P, eigenvalues=eig,
                      weights=(qa, qd, qu))

@@ -37,9 +37,8 @@ import numpy as np
 from ..errors import ParameterError
 from ..params.control import ControlParams
 from ..params.suspension import SuspensionParams
+from ..suspension.layout import FZ_SCALE, FZ_STEPS, LAG0, N_DOF, N_STATE
 from .fuzzy import (
-    _R0_SCALE,
-    _R0_STEPS,
     N_SEGMENTS,
     control_tables,
     surface_lookup,
@@ -102,14 +101,14 @@ def _table_slopes(tables: np.ndarray) -> np.ndarray:
     out = np.zeros(n_cand)
     for p in range(n_cand):
         t = tables[p]
-        steps = int(t[0, _R0_STEPS])
+        steps = int(t[0, FZ_STEPS])
         m2 = 2 * (steps + 1)
         half = steps >> 1
         best = 0.0
         for i in range(N_SEGMENTS):
             for j in range(N_SEGMENTS):
                 r = 1 + N_SEGMENTS * i + j
-                scale = t[0, _R0_SCALE[1] + j]  # d(node coordinate)/d(Dd), segment j
+                scale = t[0, FZ_SCALE[1] + j]  # d(node coordinate)/d(Dd), segment j
                 for a in range(steps):
                     for b in range(steps):
                         k = a * m2 + 2 * b
@@ -223,9 +222,10 @@ DEFAULT_INPUT_PAIR = "velocity-acceleration"
 #: inside the first lookup cell (≥ 0.2/32 wide), so each difference sees one triangle.
 _GRAD_STEP = 1e-7
 
-#: Plant state layout (docs/design.md §3): q (0–6), q̇ (7–13), lag forces F (14–17).
-_NQ = 7
-_NX = 18
+#: Plant state layout (docs/design.md §3, :mod:`evride.suspension.layout`): q (0–6),
+#: q̇ (7–13), lag forces F (14–17).
+_NQ = N_DOF
+_NX = N_STATE
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,7 +264,7 @@ class PairRows:
     @property
     def feedthrough(self) -> tuple[np.ndarray, np.ndarray]:
         """D1, D2 (4, 4): the columns of C1, C2 on the lag forces F (∂y/∂F)."""
-        return self.c1[:, 14:_NX].copy(), self.c2[:, 14:_NX].copy()
+        return self.c1[:, LAG0:_NX].copy(), self.c2[:, LAG0:_NX].copy()
 
 
 @dataclass(frozen=True)

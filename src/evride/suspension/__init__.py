@@ -10,6 +10,7 @@ from __future__ import annotations
 from .fullcar import CORNERS, FullCarModel
 from .ride import (
     METRIC_KEYS,
+    RIDE_METRIC_KEYS,
     RideMetrics,
     RideSeries,
     RideSetup,
@@ -23,6 +24,7 @@ from .ride import (
 __all__ = [
     "CORNERS",
     "METRIC_KEYS",
+    "RIDE_METRIC_KEYS",
     "FullCarModel",
     "RideMetrics",
     "RideSeries",

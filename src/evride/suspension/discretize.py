@@ -45,7 +45,24 @@ import numpy as np
 import scipy.linalg
 
 from ..params._checks import check_time_step
-from .fullcar import N_DOF, N_STATE, FullCarModel, contact_of_mode
+from .fullcar import FullCarModel, contact_of_mode
+from .layout import (
+    ANTI_VEL,
+    K_PH,
+    K_TH,
+    K_ZF_M,
+    K_ZF_P,
+    K_ZR_M,
+    K_ZR_P,
+    K_ZS,
+    LAG0,
+    N_ANTI,
+    N_DOF,
+    N_PLANT,
+    N_STATE,
+    N_SYM,
+    SYM_VEL,
+)
 
 __all__ = [
     "N_ANTI",
@@ -59,11 +76,7 @@ __all__ = [
     "kernel_transform",
 ]
 
-#: Plant states without the lag: q and q̇.
-N_PLANT = 2 * N_DOF
-#: Symmetric and antisymmetric block sizes of the kernel coordinates.
-N_SYM = 8
-N_ANTI = 6
+# N_PLANT (q and q̇), N_SYM and N_ANTI (the block sizes) and every kernel index: .layout.
 
 # Relative size below which off-block entries count as structural zeros (they are roundoff of
 # the similarity transform, ~1e-16 of the block entries, for any left-right symmetric car).
@@ -208,12 +221,12 @@ def kernel_transform() -> np.ndarray:
     sym_pos = [ks["zs"], ks["th"], ks["zFp"], ks["zRp"]]
     anti_pos = [ks["ph"], ks["zFm"], ks["zRm"]]
     kernel_cols = {}
-    for j, c in enumerate(sym_pos):
+    for j, c in zip((K_ZS, K_TH, K_ZF_P, K_ZR_P), sym_pos, strict=True):
         kernel_cols[("p", c)] = j
-        kernel_cols[("v", c)] = 4 + j
-    for j, c in enumerate(anti_pos):
-        kernel_cols[("p", c)] = 8 + j
-        kernel_cols[("v", c)] = 11 + j
+        kernel_cols[("v", c)] = j + SYM_VEL
+    for j, c in zip((K_PH, K_ZF_M, K_ZR_M), anti_pos, strict=True):
+        kernel_cols[("p", c)] = j
+        kernel_cols[("v", c)] = j + ANTI_VEL
     for c in range(N_DOF):
         P[:N_DOF, kernel_cols[("p", c)]] = pos[:, c]
         P[N_DOF:, kernel_cols[("v", c)]] = pos[:, c]
@@ -298,7 +311,7 @@ def kernel_matrices(plant: DiscretePlant) -> KernelMatrices:
         gc[m] = Pinv @ plant.gamma_c[m][:N_PLANT]
     p0, u0 = phi[0], gu[0]
     s, a = slice(0, N_SYM), slice(N_SYM, N_PLANT)
-    F = N_PLANT  # first lag column
+    F = LAG0  # first lag column
     scale = max(float(np.max(np.abs(p0))), float(np.max(np.abs(u0))), 1e-300)
     scale_u = max(float(np.max(np.abs(u0))), 1e-300)
     resid = max(

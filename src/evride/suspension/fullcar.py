@@ -34,15 +34,12 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..params import ActuatorParams, SuspensionParams
+from .layout import CORNERS, N_DOF, N_STATE
 
 __all__ = ["CORNERS", "N_DOF", "N_STATE", "FullCarModel", "contact_of_mode", "n_contact_modes"]
 
-#: Corner order of every array with a corner axis (docs/architecture.md).
-CORNERS = ("FL", "FR", "RL", "RR")
-#: Degrees of freedom of the full car.
-N_DOF = 7
-#: Closed-loop plant states: q, q̇ and the four lagged actuator forces.
-N_STATE = 18
+# CORNERS (corner order), N_DOF (degrees of freedom) and N_STATE (q, q̇ and the four lagged
+# actuator forces): :mod:`.layout`.
 
 
 def n_contact_modes() -> int:

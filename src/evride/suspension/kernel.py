@@ -63,71 +63,159 @@ made in these stages too.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
 from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK
-from .fullcar import CORNERS
+from .layout import (
+    A_EM,
+    A_ETA_BACK,
+    A_ETA_C,
+    A_ETA_G,
+    A_FLIM,
+    A_INV_ETA_C,
+    A_INV_ETA_M,
+    A_INV_KF,
+    A_PLIM,
+    A_R,
+    A_RATE,
+    ACC_AIRBORNE,
+    ACC_AW2,
+    ACC_AW4,
+    ACC_AW_PEAK,
+    ACC_COPPER,
+    ACC_E_CONSUMED,
+    ACC_E_ELECTRIC,
+    ACC_E_REGEN,
+    ACC_FORCE_LIMIT,
+    ACC_POWER_LIMIT,
+    ACC_RATE_LIMIT,
+    ACC_TRAVEL,
+    ACC_TYRE2,
+    ANTI_VEL,
+    BODY_IX,
+    BODY_IY,
+    BODY_MS,
+    CORNERS,
+    CR_CS,
+    CR_D0,
+    CR_F0,
+    CR_KS,
+    CR_KT,
+    CR_X,
+    CR_Y,
+    FZ_BASE,
+    FZ_BP,
+    FZ_HEADER,
+    FZ_INV_AS,
+    FZ_INV_VS,
+    FZ_NEG_FMAX,
+    FZ_ROWS,
+    FZ_SCALE,
+    FZ_STEPS,
+    K_PH,
+    K_TH,
+    K_VPH,
+    K_VTH,
+    K_VZS,
+    K_ZF_M,
+    K_ZF_P,
+    K_ZR_M,
+    K_ZR_P,
+    K_ZS,
+    LAG0,
+    N_ACC,
+    N_ANTI,
+    N_CORNERS,
+    N_LAG,
+    N_PLANT,
+    N_STATE,
+    N_SYM,
+    SYM_VEL,
+)
 
 __all__ = [
-    "ACC_AIRBORNE",
-    "ACC_AW2",
-    "ACC_COPPER",
-    "ACC_E_CONSUMED",
-    "ACC_E_ELECTRIC",
-    "ACC_E_REGEN",
-    "ACC_FORCE_LIMIT",
-    "ACC_POWER_LIMIT",
-    "ACC_RATE_LIMIT",
-    "ACC_TRAVEL",
-    "ACC_TYRE2",
-    "ACT",
-    "CORNER_ROWS",
     "DIVERGED_ACCEL_M_S2",
     "DIVERGED_TRAVEL_M",
     "DIVERGED_TYRE_FACTOR",
-    "N_ACC",
-    "N_ACT",
     "SIGNAL_NAMES",
+    "KernelController",
+    "KernelOutputs",
+    "KernelPlant",
+    "KernelRoad",
+    "KernelRun",
     "ride_kernel",
 ]
 
-# Accumulator columns of ``acc_out`` (P, N_ACC).
-ACC_AW2 = 0          # 0, 1, 2: Σ weighted² heave (m/s²)², pitch, roll ((rad/s²)²)
-ACC_TRAVEL = 3       # 3..6: max |travel| FL, FR, RL, RR (m)
-ACC_E_CONSUMED = 7   # Σ_k Σ_i max(P_a,i, 0) (W; × dt = J)
-ACC_E_REGEN = 8      # Σ_k Σ_i max(−P_a,i, 0)
-ACC_E_ELECTRIC = 9   # Σ_k Σ_i electric power (W, + drawn)
-ACC_AIRBORNE = 10    # steps with any wheel airborne
-ACC_TYRE2 = 11       # Σ_k Σ_i (dynamic tyre load)² (N²)
-ACC_FORCE_LIMIT = 12  # steps with any corner's held command at ±F_max
-ACC_RATE_LIMIT = 13   # steps with any corner's held command slew-limited
-ACC_POWER_LIMIT = 14  # steps with any corner's held command power-limited
-ACC_COPPER = 15      # Σ_k Σ_i R·(F_i/k_F)² (W; electromagnetic model, else 0)
-N_ACC = 16
+# Array layouts (state indices, corner rows, accumulator columns, actuator entries, fuzzy
+# table header): :mod:`.layout`, their one home.
 
-# Entries of the actuator array ``act`` (N_ACT,) handed to the kernel (ride._actuator_array).
-_A_FLIM = 0        # F_max (N; inf: none)
-_A_RATE = 1        # slew limit × dt (N per step; inf: none)
-_A_PLIM = 2        # electric power drawn per actuator (W; inf: none)
-_A_EM = 3          # 1.0: electromagnetic model, 0.0: ideal
-_A_INV_ETA_M = 4   # ideal: 1/η_m
-_A_ETA_G = 5       # ideal: η_g
-_A_INV_KF = 6      # electromagnetic: 1/k_F (A/N)
-_A_R = 7           # electromagnetic: R (Ω)
-_A_INV_ETA_C = 8   # electromagnetic: 1/η_c
-_A_ETA_BACK = 9    # electromagnetic: η_c with regeneration, 0 without
-_A_ETA_C = 10      # electromagnetic: η_c (power limit: P_dc ≤ η_c·P_max)
-N_ACT = 11
-#: Name → index of the entries of ``act``.
-ACT = {
-    "f_lim": _A_FLIM, "rate_step": _A_RATE, "p_lim": _A_PLIM, "em": _A_EM,
-    "inv_eta_m": _A_INV_ETA_M, "eta_g": _A_ETA_G, "inv_kf": _A_INV_KF, "r_ohm": _A_R,
-    "inv_eta_c": _A_INV_ETA_C, "eta_back": _A_ETA_BACK, "eta_c": _A_ETA_C,
-}
 
-# Rows of the per-corner property array handed to the kernel (shape (CORNER_ROWS, 4)).
-CORNER_ROWS = 7      # x, y, k_s, c_s, k_t, F0, Δ0
+class KernelRoad(NamedTuple):
+    """The wheel inputs of a call (built by :func:`evride.suspension.ride._kernel_args`)."""
+
+    z_road: np.ndarray     # float64 (n + 1, 4): road under FL, FR, RL, RR at t_k (m)
+    seg_index: np.ndarray  # int64 (n,): cycle interval of each step
+    seg_dt: np.ndarray     # float64 (N − 1,): cycle interval durations (s)
+
+
+class KernelPlant(NamedTuple):
+    """One discretised car (active or passive) in kernel coordinates (:mod:`.layout`)."""
+
+    x0: np.ndarray         # float64 (N_STATE,): initial state, 14 plant + 4 lag forces
+    sym_ok: bool           # use the block update in contact mode 0
+    phi_s: np.ndarray      # mode 0 blocks (8, 8), (8, 4), (6, 6), (6, 4)
+    gam_s: np.ndarray
+    phi_a: np.ndarray
+    gam_a: np.ndarray
+    phi_m: np.ndarray      # dense, every contact mode: (M, 14, 18)
+    gu_m: np.ndarray       # (M, 14, 4)
+    gr0_m: np.ndarray      # (M, 14, 4)
+    gr1_m: np.ndarray      # (M, 14, 4)
+    gc_m: np.ndarray       # (M, 14)
+    lag_decay: float       # exp(−dt/τ)
+    corner: np.ndarray     # float64 (CORNER_ROWS, 4): rows CR_*
+    body: np.ndarray       # float64 (N_BODY,): m_s, I_y, I_x
+    liftoff: bool          # tyres can leave the road (M = 16 modes)
+
+
+class KernelController(NamedTuple):
+    """P candidate controllers of one kind (arrays of the kinds not run are not read)."""
+
+    kind: int              # PASSIVE, SKYHOOK, FUZZY, LQR
+    c_sky: np.ndarray      # float64 (P,): skyhook damping
+    surfaces: np.ndarray   # float64 (P, FZ_TABLE_ROWS, 2·m·m): fuzzy.control_tables
+    inv_vs: np.ndarray     # float64 (P,): fuzzy 1/input-1 scale
+    inv_as: np.ndarray     # float64 (P,): fuzzy 1/input-2 scale
+    f_max: np.ndarray      # float64 (P,): fuzzy output scale
+    lqr_k: np.ndarray      # float64 (P, 4, N_STATE): LQR gain on the kernel state
+    lqr_kr: np.ndarray     # float64 (P, 4, 4): LQR gain on the road heights
+    pair: int              # fuzzy input pair (control.base.FUZZY_INPUT_PAIRS index)
+    hp: np.ndarray         # float64 (3,): b0, b1, a1 of the displacement high-pass (pair 2)
+
+
+class KernelRun(NamedTuple):
+    """Step, command timing, ISO filters, chunking and recording of a call."""
+
+    dt: float
+    extrapolate: bool      # mid-step command extrapolation
+    sos_k: np.ndarray      # float64 (n_sections, 6): Wk second-order sections
+    sos_e: np.ndarray      # float64 (n_sections, 6): We
+    chunk_bounds: np.ndarray  # int64 (n_chunks + 1,)
+    rec_stride: int        # record candidate 0 every rec_stride steps (0: none)
+
+
+class KernelOutputs(NamedTuple):
+    """Arrays the kernel writes."""
+
+    rec: np.ndarray        # float64 (n_rec, len(SIGNAL_NAMES))
+    acc: np.ndarray        # float64 (P, N_ACC): the ACC_* columns
+    pint: np.ndarray       # float64 (P, N − 1): mean electric actuator power per interval (W)
+    diverged: np.ndarray   # uint8 (P,)
+    div_step: np.ndarray   # int64 (P,)
+
 
 _BODY_SIGNALS = (
     "z_body_m", "pitch_rad", "roll_rad", "v_body_z_m_s", "pitch_rate_rad_s", "roll_rate_rad_s",
@@ -156,10 +244,6 @@ _NB = len(_BODY_SIGNALS)
 _NC = len(_CORNER_SIGNALS)
 _NT0 = _NB + 4 * _NC
 
-# Kernel plant coordinates (see discretize.py): sym 0-7, anti 8-13.
-# Wheel heave of corner i = x[ws] ± x[wa]; velocity = x[ws + 4] ± x[wa + 3].
-
-
 # Each stage is its own small compiled function: LLVM vectorises the candidate loops of a
 # small function reliably (in one huge function it gave up and kept the scalar loops with
 # negative-index handling), and the call costs a few ns per step, shared by the chunk.
@@ -172,20 +256,20 @@ def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # 
 
     Returns the number of candidates with a wheel in the air.
     """
-    for i in range(4):
-        xi = corner[0, i]
-        yi = corner[1, i]
-        ksi = corner[2, i]
-        csi = corner[3, i]
+    for i in range(N_CORNERS):
+        xi = corner[CR_X, i]
+        yi = corner[CR_Y, i]
+        ksi = corner[CR_KS, i]
+        csi = corner[CR_CS, i]
         zri = zk[i]
-        ws = 2 if i < 2 else 3
-        wa = 9 if i < 2 else 10
-        sg = 1.0 if i % 2 == 0 else -1.0
+        ws = K_ZF_P if i < 2 else K_ZR_P   # layout.wheel_sym(i)
+        wa = K_ZF_M if i < 2 else K_ZR_M   # layout.wheel_anti(i)
+        sg = 1.0 if i % 2 == 0 else -1.0   # layout.side_sign(i)
         for p in range(pc):
-            zb = x[0, p] + (xi * x[1, p] + yi * x[8, p])
-            vbv = x[4, p] + (xi * x[5, p] + yi * x[11, p])
+            zb = x[K_ZS, p] + (xi * x[K_TH, p] + yi * x[K_PH, p])
+            vbv = x[K_VZS, p] + (xi * x[K_VTH, p] + yi * x[K_VPH, p])
             zw = x[ws, p] + sg * x[wa, p]
-            vw = x[ws + 4, p] + sg * x[wa + 3, p]
+            vw = x[ws + SYM_VEL, p] + sg * x[wa + ANTI_VEL, p]
             d = zb - zw
             dv = vbv - vw
             tr[i, p] = d
@@ -193,11 +277,11 @@ def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # 
             vb[i, p] = vbv
             fs[i, p] = F[i, p] - (ksi * d + csi * dv)
             ext[i, p] = zw - zri
-    inv_ms = 1.0 / body[0]
-    inv_iy = 1.0 / body[1]
-    inv_ix = 1.0 / body[2]
-    cx0, cx1, cx2, cx3 = corner[0, 0], corner[0, 1], corner[0, 2], corner[0, 3]
-    cy0, cy1, cy2, cy3 = corner[1, 0], corner[1, 1], corner[1, 2], corner[1, 3]
+    inv_ms = 1.0 / body[BODY_MS]
+    inv_iy = 1.0 / body[BODY_IY]
+    inv_ix = 1.0 / body[BODY_IX]
+    cx0, cx1, cx2, cx3 = corner[CR_X, 0], corner[CR_X, 1], corner[CR_X, 2], corner[CR_X, 3]
+    cy0, cy1, cy2, cy3 = corner[CR_Y, 0], corner[CR_Y, 1], corner[CR_Y, 2], corner[CR_Y, 3]
     # Sums as balanced trees: a fixed order (no fast-math) with short dependency chains.
     for p in range(pc):
         f0 = fs[0, p]
@@ -207,12 +291,12 @@ def _outputs(x, F, zk, corner, body, tr, rv, vb, fs, ext, ab, dd, mode, pc):  # 
         ab[0, p] = ((f0 + f1) + (f2 + f3)) * inv_ms
         ab[1, p] = ((cx0 * f0 + cx1 * f1) + (cx2 * f2 + cx3 * f3)) * inv_iy
         ab[2, p] = ((cy0 * f0 + cy1 * f1) + (cy2 * f2 + cy3 * f3)) * inv_ix
-    for i in range(4):
-        xi = corner[0, i]
-        yi = corner[1, i]
+    for i in range(N_CORNERS):
+        xi = corner[CR_X, i]
+        yi = corner[CR_Y, i]
         for p in range(pc):
             dd[i, p] = ab[0, p] + (xi * ab[1, p] + yi * ab[2, p])
-    d0, d1, d2, d3 = corner[6, 0], corner[6, 1], corner[6, 2], corner[6, 3]
+    d0, d1, d2, d3 = corner[CR_D0, 0], corner[CR_D0, 1], corner[CR_D0, 2], corner[CR_D0, 3]
     n_air = 0
     for p in range(pc):
         m = ((1 if ext[0, p] > d0 else 0) + (2 if ext[1, p] > d1 else 0)
@@ -242,11 +326,11 @@ def _highpass(x, corner, hp, st, y, first, pc):  # pragma: no cover
     b0 = hp[0]
     b1 = hp[1]
     a1 = hp[2]
-    for i in range(4):
-        xi = corner[0, i]
-        yi = corner[1, i]
+    for i in range(N_CORNERS):
+        xi = corner[CR_X, i]
+        yi = corner[CR_Y, i]
         for p in range(pc):
-            zb = x[0, p] + (xi * x[1, p] + yi * x[8, p])
+            zb = x[K_ZS, p] + (xi * x[K_TH, p] + yi * x[K_PH, p])
             if first:
                 st[i, p] = -b0 * zb
             yv = b0 * zb + st[i, p]
@@ -257,8 +341,8 @@ def _highpass(x, corner, hp, st, y, first, pc):  # pragma: no cover
 @nb.njit(**_JIT)
 def _lqr_pack(gain, road_gain, c0, kk, kz, pc):  # pragma: no cover
     """Once per chunk: the chunk's LQR gains, candidate-last (kk (4, 18, pc), kz (4, 4, pc))."""
-    for i in range(4):
-        for j in range(18):
+    for i in range(N_CORNERS):
+        for j in range(N_STATE):
             for p in range(pc):
                 kk[i, j, p] = gain[c0 + p, i, j]
         for j in range(4):
@@ -274,30 +358,23 @@ def _lqr_command(kk, kz, x, F, zk, u, pc):  # pragma: no cover
         for p in range(pc):
             u[i, p] = (kz[i, 0, p] * z0 + kz[i, 1, p] * z1) + (kz[i, 2, p] * z2
                                                                 + kz[i, 3, p] * z3)
-        for j in range(14):
+        for j in range(N_PLANT):
             for p in range(pc):
                 u[i, p] -= kk[i, j, p] * x[j, p]
-        for j in range(4):
+        for j in range(N_LAG):
             for p in range(pc):
-                u[i, p] -= kk[i, 14 + j, p] * F[j, p]
+                u[i, p] -= kk[i, LAG0 + j, p] * F[j, p]
 
 
 # The fuzzy stages run over the 4·P_chunk (corner, candidate) pairs of a chunk as one loop,
 # column c = i·P_chunk + p of flat views of the (4, P_chunk) arrays: three long loops instead
 # of twelve short ones (each loop start costs its alias checks and remainder). ``fz``
-# (FZ_ROWS, 4·P_chunk): rows 0-34 row 0 of candidate p's tables (breakpoints, m − 1, segment
-# starts and scales, see fuzzy.control_tables) repeated for its four corners, row 35 the
-# candidate's offset in the flattened tables, rows 36-38 its scales 1/v_s, 1/a_s and −F_max
-# (per candidate, so that one call can mix scales). ``lk`` (6, 4·P_chunk): the two table
-# offsets and the four barycentric weights of each lookup.
-_FZ_STEPS = 10
-_FZ_CX = 17
-_FZ_CY = 29
-_FZ_BASE = 35
-_FZ_INV_VS = 36
-_FZ_INV_AS = 37
-_FZ_NEG_FMAX = 38
-FZ_ROWS = 39
+# (FZ_ROWS, 4·P_chunk): the FZ_HEADER entries of row 0 of candidate p's tables (breakpoints,
+# m − 1, segment starts and scales, see layout and fuzzy.control_tables) repeated for its
+# four corners, row FZ_BASE the candidate's offset in the flattened tables, rows FZ_INV_VS,
+# FZ_INV_AS, FZ_NEG_FMAX its scales 1/v_s, 1/a_s and −F_max (per candidate, so that one call
+# can mix scales). ``lk`` (6, 4·P_chunk): the two table offsets and the four barycentric
+# weights of each lookup.
 
 
 @nb.njit(**_JIT)
@@ -306,12 +383,12 @@ def _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc):  # pragma: no cove
     stride = surfaces.shape[1] * surfaces.shape[2]
     for i in range(4):
         for p in range(pc):
-            for r in range(_FZ_BASE):
+            for r in range(FZ_HEADER):
                 fz[r, i * pc + p] = surfaces[c0 + p, 0, r]
-            fz[_FZ_BASE, i * pc + p] = float((c0 + p) * stride)
-            fz[_FZ_INV_VS, i * pc + p] = inv_vs[c0 + p]
-            fz[_FZ_INV_AS, i * pc + p] = inv_as[c0 + p]
-            fz[_FZ_NEG_FMAX, i * pc + p] = -f_max[c0 + p]
+            fz[FZ_BASE, i * pc + p] = float((c0 + p) * stride)
+            fz[FZ_INV_VS, i * pc + p] = inv_vs[c0 + p]
+            fz[FZ_INV_AS, i * pc + p] = inv_as[c0 + p]
+            fz[FZ_NEG_FMAX, i * pc + p] = -f_max[c0 + p]
 
 
 @nb.njit(**_JIT)
@@ -355,20 +432,20 @@ def _fuzzy_place(vb, dd, fz, row_len, tw, lk, n):  # pragma: no cover
     ixa = tw[1]
     fya = tw[2]
     iya = tw[3]
-    _fuzzy_axis(vb, fz, _FZ_INV_VS, 0, _FZ_CX, fxa, ixa, n)
-    _fuzzy_axis(dd, fz, _FZ_INV_AS, 5, _FZ_CY, fya, iya, n)
+    _fuzzy_axis(vb, fz, FZ_INV_VS, FZ_BP[0], FZ_SCALE[0], fxa, ixa, n)
+    _fuzzy_axis(dd, fz, FZ_INV_AS, FZ_BP[1], FZ_SCALE[1], fya, iya, n)
     for c in range(n):
         bad = (vb[c] != vb[c]) | (dd[c] != dd[c])
         fx = fxa[c]
         fy = fya[c]
-        steps = fz[_FZ_STEPS, c]
+        steps = fz[FZ_STEPS, c]
         a = min(np.floor(fx), steps - 1.0)
         b = min(np.floor(fy), steps - 1.0)
         uu = fx - a
         vv = fy - b
         half = np.floor(0.5 * steps)
         m2 = 2.0 * (steps + 1.0)
-        k = ((fz[_FZ_BASE, c] + (1.0 + 6.0 * ixa[c] + iya[c]) * row_len)
+        k = ((fz[FZ_BASE, c] + (1.0 + 6.0 * ixa[c] + iya[c]) * row_len)
              + (a * m2 + 2.0 * b))
         flip = (a < half) != (b < half)
         vv = 1.0 - vv if flip else vv
@@ -406,7 +483,7 @@ def _fuzzy_divide(num, den, fz, u, n):  # pragma: no cover
     construction of the tables), so that the loop vectorises. F_max is the candidate's.
     """
     for c in range(n):
-        u[c] = fz[_FZ_NEG_FMAX, c] * (num[c] / den[c])
+        u[c] = fz[FZ_NEG_FMAX, c] * (num[c] / den[c])
 
 
 @nb.njit(**_JIT)
@@ -465,13 +542,13 @@ def _power_limit(um, rv, act, alive, hit, acc, pc):  # pragma: no cover
     is moved to the nearer bound. The limit uses δ̇ at t_k; the lagged force meets it later,
     at slightly different rates (docs/actuator.md).
     """
-    p_lim = act[_A_PLIM]
+    p_lim = act[A_PLIM]
     for p in range(pc):
         hit[p] = 0.0
-    if act[_A_EM] != 0.0:
-        r = act[_A_R] * (act[_A_INV_KF] * act[_A_INV_KF])
-        a4 = 4.0 * r * (act[_A_ETA_C] * p_lim)
-        a2 = 2.0 * (act[_A_ETA_C] * p_lim)
+    if act[A_EM] != 0.0:
+        r = act[A_R] * (act[A_INV_KF] * act[A_INV_KF])
+        a4 = 4.0 * r * (act[A_ETA_C] * p_lim)
+        a2 = 2.0 * (act[A_ETA_C] * p_lim)
         inv_2r = 0.5 / r
         for i in range(4):
             for p in range(pc):
@@ -485,12 +562,12 @@ def _power_limit(um, rv, act, alive, hit, acc, pc):  # pragma: no cover
                 um[i, p] = (hi if f > hi else lo) if over else f
                 hit[p] = 1.0 if over else hit[p]
     else:
-        pe = p_lim / act[_A_INV_ETA_M]
+        pe = p_lim / act[A_INV_ETA_M]
         for i in range(4):
             for p in range(pc):
                 v = rv[i, p]
                 f = um[i, p]
-                over = (f * v) * act[_A_INV_ETA_M] > p_lim
+                over = (f * v) * act[A_INV_ETA_M] > p_lim
                 b = pe / abs(v)
                 um[i, p] = (b if f > 0.0 else -b) if over else f
                 hit[p] = 1.0 if over else hit[p]
@@ -541,11 +618,11 @@ def _power_em(F, rv, alive, acc, seg_acc, inv_kf, r_ohm, inv_eta_c, eta_back,
 def _electric_power(F, v, act):  # pragma: no cover
     """P_el of one actuator (W, + drawn), as _power / _power_em compute it."""
     pw = F * v
-    if act[_A_EM] != 0.0:
-        ia = F * act[_A_INV_KF]
-        pdc = pw + act[_A_R] * (ia * ia)
-        return pdc * act[_A_INV_ETA_C] if pdc > 0.0 else pdc * act[_A_ETA_BACK]
-    return pw * act[_A_INV_ETA_M] if pw > 0.0 else pw * act[_A_ETA_G]
+    if act[A_EM] != 0.0:
+        ia = F * act[A_INV_KF]
+        pdc = pw + act[A_R] * (ia * ia)
+        return pdc * act[A_INV_ETA_C] if pdc > 0.0 else pdc * act[A_ETA_BACK]
+    return pw * act[A_INV_ETA_M] if pw > 0.0 else pw * act[A_ETA_G]
 
 
 @nb.njit(**_JIT)
@@ -571,17 +648,26 @@ def _sos_filter(sos, st, src, row, dst, tmp, pc):  # pragma: no cover
 
 @nb.njit(**_JIT)
 def _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc):  # pragma: no cover
-    """Stage 3c: weighted², max |travel|, dynamic tyre load², airborne steps."""
+    """Stage 3c: weighted², weighted⁴, max |weighted|, max |travel|, dynamic tyre load²,
+    airborne steps.
+    """
     for p in range(pc):
         w = alive[p]
         acc[ACC_AW2, p] += w * (aw[0, p] * aw[0, p])
         acc[ACC_AW2 + 1, p] += w * (aw[1, p] * aw[1, p])
         acc[ACC_AW2 + 2, p] += w * (aw[2, p] * aw[2, p])
         acc[ACC_AIRBORNE, p] += w if mode[p] != 0 else 0.0
-    for i in range(4):
-        kti = corner[4, i]
-        f0i = corner[5, i]
-        d0i = corner[6, i]
+    for j in range(3):
+        for p in range(pc):
+            w = alive[p]
+            a = aw[j, p]
+            q = a * a
+            acc[ACC_AW4 + j, p] += w * (q * q)
+            acc[ACC_AW_PEAK + j, p] = max(acc[ACC_AW_PEAK + j, p], w * abs(a))
+    for i in range(N_CORNERS):
+        kti = corner[CR_KT, i]
+        f0i = corner[CR_F0, i]
+        d0i = corner[CR_D0, i]
         for p in range(pc):
             w = alive[p]
             acc[ACC_TRAVEL + i, p] = max(acc[ACC_TRAVEL + i, p], w * abs(tr[i, p]))
@@ -594,7 +680,7 @@ def _accumulate(aw, tr, ext, mode, alive, corner, liftoff, acc, pc):  # pragma: 
 @nb.njit(**_JIT)
 def _road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover
     """Mode-0 road and constant increment Γ_r0·z_k + Γ_r1·z_k+1 + γ (shared by a chunk)."""
-    for r in range(14):
+    for r in range(N_PLANT):
         s_ = gc[0, r]
         for j in range(4):
             s_ += gr0[0, r, j] * zk[j] + gr1[0, r, j] * zk1[j]
@@ -603,7 +689,11 @@ def _road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover
 
 @nb.njit(**_JIT)
 def _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc):  # pragma: no cover
-    """Stage 4a: contact-mode-0 update with the symmetric (8) and antisymmetric (6) blocks."""
+    """Stage 4a: contact-mode-0 update with the symmetric (8) and antisymmetric (6) blocks.
+
+    Block-relative columns: the symmetric block is x[0 … N_SYM − 1], the antisymmetric one
+    x[N_SYM … N_PLANT − 1] (:mod:`.layout`).
+    """
     for p in range(pc):
         sin_[0, p] = F[0, p] + F[1, p]
         sin_[1, p] = F[2, p] + F[3, p]
@@ -613,7 +703,7 @@ def _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc): 
         ain[1, p] = F[2, p] - F[3, p]
         ain[2, p] = um[0, p] - um[1, p]
         ain[3, p] = um[2, p] - um[3, p]
-    for r in range(8):
+    for r in range(N_SYM):
         q0 = phi_s[r, 0]
         q1 = phi_s[r, 1]
         q2 = phi_s[r, 2]
@@ -634,7 +724,7 @@ def _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc): 
                 + (((g0 * sin_[0, p] + g1 * sin_[1, p]) + (g2 * sin_[2, p] + g3 * sin_[3, p]))
                    + rr)
             )
-    for r in range(6):
+    for r in range(N_ANTI):
         q0 = phi_a[r, 0]
         q1 = phi_a[r, 1]
         q2 = phi_a[r, 2]
@@ -645,11 +735,12 @@ def _plant_fast(x, xn, F, um, sin_, ain, rinc, phi_s, gam_s, phi_a, gam_a, pc): 
         g1 = gam_a[r, 1]
         g2 = gam_a[r, 2]
         g3 = gam_a[r, 3]
-        rr = rinc[8 + r]
+        rr = rinc[N_SYM + r]
         for p in range(pc):
-            xn[8 + r, p] = (
-                (((q0 * x[8, p] + q1 * x[9, p]) + (q2 * x[10, p] + q3 * x[11, p]))
-                 + ((q4 * x[12, p] + q5 * x[13, p]) + rr))
+            xn[N_SYM + r, p] = (
+                (((q0 * x[N_SYM, p] + q1 * x[N_SYM + 1, p])
+                  + (q2 * x[N_SYM + 2, p] + q3 * x[N_SYM + 3, p]))
+                 + ((q4 * x[N_SYM + 4, p] + q5 * x[N_SYM + 5, p]) + rr))
                 + ((g0 * ain[0, p] + g1 * ain[1, p]) + (g2 * ain[2, p] + g3 * ain[3, p]))
             )
 
@@ -662,14 +753,14 @@ def _plant_dense(x, xn, F, um, mode, skip_mode0, phi, gu, gr0, gr1, gc, zk, zk1,
         m = mode[p]
         if skip_mode0 and m == 0:
             continue
-        for r in range(14):
+        for r in range(N_PLANT):
             s_ = gc[m, r]
             for j in range(4):
                 s_ += gr0[m, r, j] * zk[j] + gr1[m, r, j] * zk1[j]
-            for c in range(14):
+            for c in range(N_PLANT):
                 s_ += phi[m, r, c] * x[c, p]
-            for j in range(4):
-                s_ += phi[m, r, 14 + j] * F[j, p] + gu[m, r, j] * um[j, p]
+            for j in range(N_LAG):
+                s_ += phi[m, r, LAG0 + j] * F[j, p] + gu[m, r, j] * um[j, p]
             xn[r, p] = s_
 
 
@@ -692,10 +783,10 @@ def _check(tr, ext, dd, corner, ok, pc):  # pragma: no cover
     Every state enters the travel, the tyre deflection or (through the suspension and
     actuator forces) the corner accelerations, so a NaN or inf anywhere fails a comparison.
     """
-    t0 = DIVERGED_TYRE_FACTOR * corner[6, 0]
-    t1 = DIVERGED_TYRE_FACTOR * corner[6, 1]
-    t2 = DIVERGED_TYRE_FACTOR * corner[6, 2]
-    t3 = DIVERGED_TYRE_FACTOR * corner[6, 3]
+    t0 = DIVERGED_TYRE_FACTOR * corner[CR_D0, 0]
+    t1 = DIVERGED_TYRE_FACTOR * corner[CR_D0, 1]
+    t2 = DIVERGED_TYRE_FACTOR * corner[CR_D0, 2]
+    t3 = DIVERGED_TYRE_FACTOR * corner[CR_D0, 3]
     n_bad = 0
     for p in range(pc):
         trv = max(max(abs(tr[0, p]), abs(tr[1, p])), max(abs(tr[2, p]), abs(tr[3, p])))
@@ -714,7 +805,7 @@ def _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc):  # pragma: no cover
     """Hold diverged candidates at rest: finite values that the masks then ignore."""
     for p in range(pc):
         if alive[p] == 0.0:
-            for r in range(14):
+            for r in range(N_PLANT):
                 xn[r, p] = 0.0
             for i in range(4):
                 F[i, p] = 0.0
@@ -731,85 +822,79 @@ def _freeze(alive, xn, F, u_prev, um_last, wk, wp, wr, pc):  # pragma: no cover
 
 
 @nb.njit(parallel=True, **_JIT)
-def ride_kernel(
-    z_road, seg_index, seg_dt, x0,
-    sym_ok, phi_s, gam_s, phi_a, gam_a,
-    phi_m, gu_m, gr0_m, gr1_m, gc_m, lag_decay,
-    corner, body, sos_k, sos_e,
-    kind, c_sky, surfaces, inv_vs, inv_as, f_max, lqr_k, lqr_kr, pair, hp,
-    act, dt, extrapolate, liftoff,
-    chunk_bounds, rec_stride, rec,
-    acc_out, pint_out, diverged_out, div_step_out,
-):  # pragma: no cover - compiled; exercised through ride.py
+def ride_kernel(road, plant, ctrl, act, run, out):  # pragma: no cover - compiled; via ride.py
     """Advance P candidates over the whole cycle (see the module notes).
 
     Parameters
     ----------
-    z_road : float64 (n + 1, 4)
-        Road elevation under FL, FR, RL, RR at t_k (m).
-    seg_index : int64 (n,)
-        Cycle interval of each step.
-    seg_dt : float64 (N − 1,)
-        Cycle interval durations (s).
-    x0 : float64 (18,)
-        Initial state in kernel coordinates (14 plant + 4 lag forces).
-    sym_ok : bool
-        Use the block update in contact mode 0.
-    phi_s, gam_s, phi_a, gam_a : float64
-        Mode-0 blocks (8, 8), (8, 4), (6, 6), (6, 4).
-    phi_m, gu_m, gr0_m, gr1_m, gc_m : float64
-        Dense matrices of every contact mode: (M, 14, 18), (M, 14, 4) ×3, (M, 14).
-    lag_decay : float
-        exp(−dt/τ).
-    corner : float64 (7, 4)
-        Rows x, y, k_s, c_s, k_t, F0, Δ0.
-    body : float64 (3,)
-        m_s, I_y (pitch), I_x (roll).
-    sos_k, sos_e : float64 (n_sections, 6)
-        Wk and We second-order sections.
-    kind : int
-        Controller kind (PASSIVE, SKYHOOK, FUZZY, LQR).
-    c_sky : float64 (P,)
-    surfaces : float64 (P, 37, 2·m·m)
-        The fuzzy tables of :func:`evride.control.fuzzy.control_tables`.
-    inv_vs, inv_as, f_max : float64 (P,)
-        Fuzzy scales per candidate: 1/velocity scale, 1/acceleration scale, output scale.
-    lqr_k, lqr_kr : float64 (P, 4, 18), (P, 4, 4)
-        LQR gains per candidate on the kernel state and on the road heights (any shape with
-        three axes for other kinds: not read).
-    pair : int
-        Fuzzy input pair (0 velocity-acceleration, 1 deflection-rate, 2 displacement-velocity;
-        :data:`evride.control.base.FUZZY_INPUT_PAIRS`), one for the whole call.
-    hp : float64 (3,)
-        b0, b1, a1 of the displacement high-pass (pair 2).
+    road : KernelRoad
+        Road heights under the four wheels at t_k, cycle interval of each step, interval
+        durations.
+    plant : KernelPlant
+        The discretised car: initial state, mode-0 blocks, dense matrices of every contact
+        mode, lag decay, corner and body properties (rows of :mod:`.layout`), lift-off.
+    ctrl : KernelController
+        Kind and per-candidate arrays of the controllers (fuzzy tables, scales and input
+        pair, skyhook damping, LQR gains).
     act : float64 (N_ACT,)
-        The actuator: limits and electrical model (entries :data:`ACT`).
-    dt : float
-    extrapolate : bool
-        Mid-step command extrapolation.
-    liftoff : bool
-        Tyres can leave the road (M = 16 modes).
-    chunk_bounds : int64 (n_chunks + 1,)
-    rec_stride : int
-        Record candidate 0 every ``rec_stride`` steps (0: no recording).
-    rec : float64 (n_rec, len(SIGNAL_NAMES))
-    acc_out : float64 (P, N_ACC)
-    pint_out : float64 (P, N − 1)
-        Mean electric actuator power per interval (W), written.
-    diverged_out : uint8 (P,)
-    div_step_out : int64 (P,)
+        The actuator: limits and electrical model (entries :data:`.layout.ACT`).
+    run : KernelRun
+        dt, mid-step extrapolation, the Wk and We second-order sections, chunk bounds and
+        recording stride.
+    out : KernelOutputs
+        Written: recorded signals of candidate 0, accumulators (``ACC_*`` columns), mean
+        electric actuator power per cycle interval, divergence flag and step.
     """
+    z_road = road.z_road
+    seg_index = road.seg_index
+    seg_dt = road.seg_dt
+    x0 = plant.x0
+    sym_ok = plant.sym_ok
+    phi_s = plant.phi_s
+    gam_s = plant.gam_s
+    phi_a = plant.phi_a
+    gam_a = plant.gam_a
+    phi_m = plant.phi_m
+    gu_m = plant.gu_m
+    gr0_m = plant.gr0_m
+    gr1_m = plant.gr1_m
+    gc_m = plant.gc_m
+    lag_decay = plant.lag_decay
+    corner = plant.corner
+    body = plant.body
+    liftoff = plant.liftoff
+    kind = ctrl.kind
+    c_sky = ctrl.c_sky
+    surfaces = ctrl.surfaces
+    inv_vs = ctrl.inv_vs
+    inv_as = ctrl.inv_as
+    f_max = ctrl.f_max
+    lqr_k = ctrl.lqr_k
+    lqr_kr = ctrl.lqr_kr
+    pair = ctrl.pair
+    hp = ctrl.hp
+    dt = run.dt
+    extrapolate = run.extrapolate
+    sos_k = run.sos_k
+    sos_e = run.sos_e
+    chunk_bounds = run.chunk_bounds
+    rec_stride = run.rec_stride
+    rec = out.rec
+    acc_out = out.acc
+    pint_out = out.pint
+    diverged_out = out.diverged
+    div_step_out = out.div_step
     n_steps = z_road.shape[0] - 1
     n_chunks = chunk_bounds.shape[0] - 1
     nk = sos_k.shape[0]
     ne = sos_e.shape[0]
-    inv_eta_m = act[_A_INV_ETA_M]
-    eta_g = act[_A_ETA_G]
-    f_lim = act[_A_FLIM]
-    rate_step = act[_A_RATE]
+    inv_eta_m = act[A_INV_ETA_M]
+    eta_g = act[A_ETA_G]
+    f_lim = act[A_FLIM]
+    rate_step = act[A_RATE]
     rate_on = rate_step < np.inf
-    power_on = act[_A_PLIM] < np.inf
-    em = act[_A_EM] != 0.0
+    power_on = act[A_PLIM] < np.inf
+    em = act[A_EM] != 0.0
     lag_gain = 1.0 - lag_decay
     active = kind != PASSIVE
     fuzzy = kind == FUZZY
@@ -822,15 +907,15 @@ def ride_kernel(
         pc = chunk_bounds[ch + 1] - c0
 
         # ---- work arrays: allocated once per chunk, never inside the time loop
-        x = np.empty((14, pc))
-        xn = np.empty((14, pc))
-        F = np.zeros((4, pc))
-        for r in range(14):
+        x = np.empty((N_PLANT, pc))
+        xn = np.empty((N_PLANT, pc))
+        F = np.zeros((N_LAG, pc))
+        for r in range(N_PLANT):
             for p in range(pc):
                 x[r, p] = x0[r]
-        for i in range(4):
+        for i in range(N_LAG):
             for p in range(pc):
-                F[i, p] = x0[14 + i]
+                F[i, p] = x0[LAG0 + i]
         u = np.zeros((4, pc))
         u_prev = np.zeros((4, pc))
         um = np.zeros((4, pc))
@@ -858,7 +943,7 @@ def ride_kernel(
         wr = np.zeros((ne, 2, pc))
         acc = np.zeros((N_ACC, pc))
         seg_acc = np.zeros(pc)
-        rinc = np.zeros(14)
+        rinc = np.zeros(N_PLANT)
         n4 = 4 * pc
         fz = np.zeros((FZ_ROWS, n4))
         lk = np.zeros((6, n4))
@@ -884,9 +969,9 @@ def ride_kernel(
         m2 = 0
         if fuzzy:
             _fuzzy_pack(surfaces, inv_vs, inv_as, f_max, c0, fz, pc)
-            m2 = 2 * (int(surfaces[c0, 0, _FZ_STEPS]) + 1)
+            m2 = 2 * (int(surfaces[c0, 0, FZ_STEPS]) + 1)
         npk = pc if lqr else 1
-        kk = np.zeros((4, 18, npk))
+        kk = np.zeros((4, N_STATE, npk))
         kz = np.zeros((4, 4, npk))
         if lqr:
             _lqr_pack(lqr_k, lqr_kr, c0, kk, kz, pc)
@@ -946,8 +1031,8 @@ def ride_kernel(
                             um_last[i, p] = um[i, p]
                 # 3. metrics at t_k
                 if em:
-                    _power_em(F, rv, alive, acc, seg_acc, act[_A_INV_KF], act[_A_R],
-                              act[_A_INV_ETA_C], act[_A_ETA_BACK], pc)
+                    _power_em(F, rv, alive, acc, seg_acc, act[A_INV_KF], act[A_R],
+                              act[A_INV_ETA_C], act[A_ETA_BACK], pc)
                 else:
                     _power(F, rv, alive, acc, seg_acc, inv_eta_m, eta_g, pc)
             _sos_filter(sos_k, wk, ab, 0, aw, tmp, pc)
@@ -990,12 +1075,12 @@ def ride_kernel(
 def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner, liftoff,
                 act, hpy, hp_on):  # pragma: no cover - compiled
     """Write candidate 0's signals at t_k into ``row`` (order of :data:`SIGNAL_NAMES`)."""
-    row[0] = x[0, 0]
-    row[1] = x[1, 0]
-    row[2] = x[8, 0]
-    row[3] = x[4, 0]
-    row[4] = x[5, 0]
-    row[5] = x[11, 0]
+    row[0] = x[K_ZS, 0]
+    row[1] = x[K_TH, 0]
+    row[2] = x[K_PH, 0]
+    row[3] = x[K_VZS, 0]
+    row[4] = x[K_VTH, 0]
+    row[5] = x[K_VPH, 0]
     row[6] = ab[0, 0]
     row[7] = ab[1, 0]
     row[8] = ab[2, 0]
@@ -1004,18 +1089,18 @@ def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner,
     row[11] = aw[2, 0]
     pm = 0.0
     pe = 0.0
-    for i in range(4):
-        ws = 2 if i < 2 else 3
-        wa = 9 if i < 2 else 10
+    for i in range(N_CORNERS):
+        ws = K_ZF_P if i < 2 else K_ZR_P
+        wa = K_ZF_M if i < 2 else K_ZR_M
         sg = 1.0 if i % 2 == 0 else -1.0
         b = _NB + _NC * i
         zw = x[ws, 0] + sg * x[wa, 0]
         pw = F[i, 0] * rv[i, 0]
         e = ext[i, 0]
-        fd = -corner[5, i] if (liftoff and e > corner[6, i]) else -corner[4, i] * e
+        fd = -corner[CR_F0, i] if (liftoff and e > corner[CR_D0, i]) else -corner[CR_KT, i] * e
         row[b + 0] = zk[i]
         row[b + 1] = zw
-        row[b + 2] = x[ws + 4, 0] + sg * x[wa + 3, 0]
+        row[b + 2] = x[ws + SYM_VEL, 0] + sg * x[wa + ANTI_VEL, 0]
         row[b + 3] = tr[i, 0] + zw
         row[b + 4] = vb[i, 0]
         row[b + 5] = dd[i, 0]
@@ -1024,7 +1109,7 @@ def _record_row(row, x, F, u, um, zk, tr, rv, vb, dd, ext, ab, aw, mode, corner,
         row[b + 8] = u[i, 0]
         row[b + 9] = pw
         row[b + 10] = fd
-        row[b + 11] = corner[5, i] + fd
+        row[b + 11] = corner[CR_F0, i] + fd
         pel = _electric_power(F[i, 0], rv[i, 0], act)
         row[b + 12] = um[i, 0]
         row[b + 13] = pel

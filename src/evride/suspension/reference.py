@@ -45,6 +45,7 @@ from ..control.base import FUZZY, PASSIVE, SKYHOOK, ControllerBatch
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters, SuspensionParams
+from .layout import CORNERS, LAG0, N_DOF, N_STATE, Q_WHEEL
 from .theory import full_car_linear_model
 
 if TYPE_CHECKING:
@@ -57,8 +58,6 @@ __all__ = [
     "simulate_quarter_car_reference",
     "simulate_reference",
 ]
-
-CORNERS = ("FL", "FR", "RL", "RR")
 
 
 @dataclass(frozen=True)
@@ -229,10 +228,10 @@ def _make_rhs(plant: _Plant, controller: ControllerBatch, motion: _Motion,
     def evaluate(t: float, state: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         # state = [q (7), q̇ (7), F (4)]
         zs, th, ph = state[0], state[1], state[2]
-        zu = state[3:7]
-        vzs, vth, vph = state[7], state[8], state[9]
-        vu = state[10:14]
-        force = state[14:18]
+        zu = state[Q_WHEEL:N_DOF]
+        vzs, vth, vph = state[N_DOF], state[N_DOF + 1], state[N_DOF + 2]
+        vu = state[N_DOF + Q_WHEEL:LAG0]
+        force = state[LAG0:N_STATE]
 
         x, v = motion(t)
         axles = np.mod(np.array([x, x - p.wheelbase]) - profile.distance_m[0], period)
@@ -380,10 +379,10 @@ def simulate_reference(
 
     # Start at rest in static equilibrium on the road under the wheels at t_start (what the
     # kernel does): solve K q = B_r z_r with the linear model assembled in theory.py.
-    road0 = rhs_full(t_start, np.zeros(18))[1]["road"]
+    road0 = rhs_full(t_start, np.zeros(N_STATE))[1]["road"]
     model = full_car_linear_model(susp, active=plant.actuated)
-    state0 = np.zeros(18)
-    state0[:7] = np.linalg.solve(model.K, model.B_r @ road0)
+    state0 = np.zeros(N_STATE)
+    state0[:N_DOF] = np.linalg.solve(model.K, model.B_r @ road0)
 
     started = time.perf_counter()
     sol = scipy.integrate.solve_ivp(rhs, (t_start, t_eval[-1]), state0, method=method,
@@ -400,7 +399,7 @@ def simulate_reference(
 def _record(t: np.ndarray, y: np.ndarray, rhs_full, plant: _Plant,
             dt: float) -> dict[str, np.ndarray]:
     n = t.size
-    deriv = np.empty((n, 18))
+    deriv = np.empty((n, N_STATE))
     aux_rows = []
     for i in range(n):
         d, aux = rhs_full(float(t[i]), y[:, i])
@@ -409,19 +408,20 @@ def _record(t: np.ndarray, y: np.ndarray, rhs_full, plant: _Plant,
     aux_all = {key: np.array([row[key] for row in aux_rows]) for key in aux_rows[0]}
     sig: dict[str, np.ndarray] = {
         "z_body_m": y[0], "pitch_rad": y[1], "roll_rad": y[2],
-        "v_body_z_m_s": y[7], "pitch_rate_rad_s": y[8], "roll_rate_rad_s": y[9],
-        "a_body_z_m_s2": deriv[:, 7], "a_pitch_rad_s2": deriv[:, 8],
-        "a_roll_rad_s2": deriv[:, 9],
+        "v_body_z_m_s": y[N_DOF], "pitch_rate_rad_s": y[N_DOF + 1],
+        "roll_rate_rad_s": y[N_DOF + 2],
+        "a_body_z_m_s2": deriv[:, N_DOF], "a_pitch_rad_s2": deriv[:, N_DOF + 1],
+        "a_roll_rad_s2": deriv[:, N_DOF + 2],
     }
     for i, c in enumerate(CORNERS):
         sig[f"road_{c}_m"] = aux_all["road"][:, i]
-        sig[f"z_wheel_{c}_m"] = y[3 + i]
-        sig[f"v_wheel_{c}_m_s"] = y[10 + i]
+        sig[f"z_wheel_{c}_m"] = y[Q_WHEEL + i]
+        sig[f"v_wheel_{c}_m_s"] = y[N_DOF + Q_WHEEL + i]
         sig[f"z_corner_{c}_m"] = aux_all["z_corner"][:, i]
         sig[f"v_corner_{c}_m_s"] = aux_all["v_corner"][:, i]
         sig[f"a_corner_{c}_m_s2"] = aux_all["a_corner"][:, i]
         sig[f"travel_{c}_m"] = aux_all["travel"][:, i]
-        sig[f"force_{c}_N"] = y[14 + i]
+        sig[f"force_{c}_N"] = y[LAG0 + i]
         sig[f"command_{c}_N"] = aux_all["command"][:, i]
         sig[f"power_mech_{c}_W"] = aux_all["power"][:, i]
         sig[f"tyre_force_{c}_N"] = aux_all["tyre"][:, i]

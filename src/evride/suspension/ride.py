@@ -29,16 +29,30 @@ import numba
 import numpy as np
 
 from ..comfort import ride_index, weighting_sos
+
+# The module, not its names: control.fuzzy imports .layout, so this package may be imported
+# while control.fuzzy is (a circular import that names would break).
+from ..control import fuzzy as _fuzzy
 from ..control.base import FUZZY, FUZZY_INPUT_PAIRS, LQR, PASSIVE, SKYHOOK, ControllerBatch
-from ..control.fuzzy import fuzzy_highpass_coefficients, fuzzy_input_scales
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 from .discretize import KernelMatrices, discretize, kernel_matrices, kernel_transform
 from .fullcar import FullCarModel
 from .kernel import (
+    SIGNAL_NAMES,
+    KernelController,
+    KernelOutputs,
+    KernelPlant,
+    KernelRoad,
+    KernelRun,
+    ride_kernel,
+)
+from .layout import (
     ACC_AIRBORNE,
     ACC_AW2,
+    ACC_AW4,
+    ACC_AW_PEAK,
     ACC_COPPER,
     ACC_E_CONSUMED,
     ACC_E_ELECTRIC,
@@ -50,14 +64,18 @@ from .kernel import (
     ACC_TYRE2,
     ACT,
     CORNER_ROWS,
+    FZ_TABLE_ROWS,
+    LAG0,
     N_ACC,
     N_ACT,
-    SIGNAL_NAMES,
-    ride_kernel,
+    N_CORNERS,
+    N_DOF,
+    N_STATE,
 )
 
 __all__ = [
     "METRIC_KEYS",
+    "RIDE_METRIC_KEYS",
     "RideMetrics",
     "RideSeries",
     "RideSetup",
@@ -66,16 +84,20 @@ __all__ = [
     "prepare_ride",
     "run_ride_batch",
     "run_ride_single",
+    "vibration_dose_value",
 ]
 
 #: Keys of :meth:`RideMetrics.as_dict` (docs/design.md §6 names first).
-METRIC_KEYS = (
+RIDE_METRIC_KEYS = (
     "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm", "avg_power_consumed_w",
     "avg_power_regenerated_w", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",
     "airborne_fraction", "tyre_load_rms_N", "actuator_energy_mech_J",
     "actuator_energy_electric_J", "actuator_copper_loss_J", "force_limit_fraction",
-    "rate_limit_fraction", "power_limit_fraction", "diverged",
+    "rate_limit_fraction", "power_limit_fraction", "vdv_z_m_s175", "vdv_pitch_rad_s175",
+    "vdv_roll_rad_s175", "crest_factor_z", "diverged",
 )
+#: Former name of :data:`RIDE_METRIC_KEYS` (exported by :mod:`evride.suspension`).
+METRIC_KEYS = RIDE_METRIC_KEYS
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,9 +105,9 @@ class _PlantArrays:
     """Everything the kernel needs about one car (active or passive)."""
 
     matrices: KernelMatrices
-    corner: np.ndarray   # (CORNER_ROWS, 4): x, y, k_s, c_s, k_t, F0, Δ0
-    body: np.ndarray     # (3,): m_s, I_y, I_x
-    x0: np.ndarray       # (18,) initial state, kernel coordinates
+    corner: np.ndarray   # (CORNER_ROWS, 4): rows layout.CR_* (x, y, k_s, c_s, k_t, F0, Δ0)
+    body: np.ndarray     # (N_BODY,): layout.BODY_* (m_s, I_y, I_x)
+    x0: np.ndarray       # (N_STATE,) initial state, kernel coordinates
 
 
 @dataclass(frozen=True, eq=False)
@@ -182,6 +204,12 @@ class RideMetrics:
         ``tyre_liftoff`` off: with at least one tyre in tension).
     tyre_load_rms_N : numpy.ndarray
         RMS over time and the four wheels of the dynamic tyre load (deviation from static).
+    vdv_z_m_s175, vdv_pitch_rad_s175, vdv_roll_rad_s175 : numpy.ndarray
+        Vibration dose values (ISO 2631-1 §6.3.2) of the Wk-weighted heave and the
+        We-weighted pitch and roll, (Σ_k a_w,k⁴·dt)^¼ over the cycle (m/s^1.75, rad/s^1.75).
+    crest_factor_z : numpy.ndarray
+        max_k |a_w,z,k| / a_z_w_rms_m_s2 of the Wk-weighted heave (ISO 2631-1 §6.2.1: the
+        basic RMS method suffices up to 9).
     diverged : numpy.ndarray of bool
         The candidate left the bounds of :mod:`.kernel` (stage 5): a non-finite state,
         |travel| > 10 m, tyre compression > 200 × static or |corner body acceleration| >
@@ -210,6 +238,10 @@ class RideMetrics:
     power_limit_fraction: np.ndarray
     airborne_fraction: np.ndarray
     tyre_load_rms_N: np.ndarray
+    vdv_z_m_s175: np.ndarray
+    vdv_pitch_rad_s175: np.ndarray
+    vdv_roll_rad_s175: np.ndarray
+    crest_factor_z: np.ndarray
     diverged: np.ndarray
     divergence_time_s: np.ndarray
     actuator_electric_power_interval_W: np.ndarray = field(repr=False)
@@ -220,13 +252,13 @@ class RideMetrics:
         return int(self.ride_index_m_s2.shape[0])
 
     def as_dict(self, i: int = 0) -> dict[str, float | bool]:
-        """Scalar metrics of candidate ``i`` under the CLI/JSON keys (:data:`METRIC_KEYS`)."""
+        """Scalar metrics of candidate ``i`` under the CLI/JSON keys (:data:`RIDE_METRIC_KEYS`)."""
         if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not (
             -self.size <= i < self.size
         ):
             raise ParameterError(f"candidate index {i!r} must be an integer in [0, {self.size})")
         out: dict[str, float | bool] = {}
-        for key in METRIC_KEYS:
+        for key in RIDE_METRIC_KEYS:
             v = getattr(self, key)[i]
             out[key] = bool(v) if key == "diverged" else float(v)
         return out
@@ -281,13 +313,13 @@ def _plant_arrays(params: Parameters, active: bool, z0: np.ndarray) -> _PlantArr
         model.corner_x_m, model.corner_y_m, model.spring_N_per_m, model.damper_Ns_per_m,
         model.tyre_N_per_m, model.static_tyre_load_N, model.static_tyre_deflection_m,
     ]))
-    if corner.shape != (CORNER_ROWS, 4):  # pragma: no cover - internal consistency
+    if corner.shape != (CORNER_ROWS, N_CORNERS):  # pragma: no cover - internal consistency
         raise RuntimeError("corner property layout out of date with the kernel")
     body = np.array([model.sprung_mass_kg, model.pitch_inertia_kg_m2, model.roll_inertia_kg_m2])
     # Start at rest in static equilibrium on the first road sample (zero with stops "zero").
     q0 = model.static_equilibrium(z0)
-    x0 = np.zeros(18)
-    x0[:14] = np.linalg.solve(kernel_transform(), np.concatenate([q0, np.zeros(7)]))
+    x0 = np.zeros(N_STATE)
+    x0[:LAG0] = np.linalg.solve(kernel_transform(), np.concatenate([q0, np.zeros(N_DOF)]))
     return _PlantArrays(matrices=mats, corner=corner, body=body, x0=x0)
 
 
@@ -427,18 +459,16 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         raise ParameterError("ControllerBatch is empty: need at least one candidate")
     kind = int(batch.kind)
     plant = setup.passive if kind == PASSIVE else setup.active
-    mats = plant.matrices
-    susp = setup.params.suspension
     pair = 0
     hp = np.zeros(3)
     if kind == FUZZY:
         surfaces = batch.surfaces
         pair = int(batch.fuzzy_inputs)
         if pair == 2:
-            b, a = fuzzy_highpass_coefficients(batch.highpass_Hz, setup.dt_s)
+            b, a = _fuzzy.fuzzy_highpass_coefficients(batch.highpass_Hz, setup.dt_s)
             hp = np.array([b[0], b[1], a[1]])
         if batch.auto_input_scales:
-            s1, s2 = fuzzy_input_scales(setup.params, setup, inputs=FUZZY_INPUT_PAIRS[pair],
+            s1, s2 = _fuzzy.fuzzy_input_scales(setup.params, setup, inputs=FUZZY_INPUT_PAIRS[pair],
                                         sigma=batch.auto_input_sigma,
                                         highpass_Hz=batch.highpass_Hz)
             batch = dataclasses.replace(batch, velocity_scale_m_per_s=s1,
@@ -454,9 +484,10 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
         f_max = np.ascontiguousarray(batch.max_force_N, dtype=np.float64)
         if not np.all(np.isfinite(surfaces)):
             raise ParameterError("fuzzy ControllerBatch surfaces must be finite")
-        if surfaces.shape[1] != 37 or surfaces.shape[2] < 50:
+        if surfaces.shape[1] != FZ_TABLE_ROWS or surfaces.shape[2] < 50:
             raise ParameterError(
-                f"fuzzy ControllerBatch surfaces shape {surfaces.shape} must be (P, 37, 2*m*m) "
+                f"fuzzy ControllerBatch surfaces shape {surfaces.shape} must be "
+                f"(P, {FZ_TABLE_ROWS}, 2*m*m) "
                 "(evride.control.fuzzy.control_tables)"
             )
     else:
@@ -480,27 +511,41 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
     pint = np.zeros((P, setup.n_intervals))
     div = np.zeros(P, dtype=np.uint8)
     div_step = np.full(P, -1, dtype=np.int64)
-    ride_kernel(
-        setup.z_road_m, setup.seg_index, setup.seg_duration_s, plant.x0,
-        bool(mats.symmetric), mats.phi_sym, mats.gam_sym, mats.phi_anti, mats.gam_anti,
-        mats.phi, mats.gamma_u, mats.gamma_r0, mats.gamma_r1, mats.gamma_c,
-        float(mats.lag_decay),
-        plant.corner, plant.body, setup.sos_wk, setup.sos_we,
-        kind, c_sky, np.ascontiguousarray(surfaces, dtype=np.float64), inv_vs, inv_as, f_max,
-        lqr_k, lqr_kr, pair, hp, _actuator_array(setup), float(setup.dt_s),
-        bool(setup.params.simulation.command_midstep_extrapolation),
-        bool(susp.tyre_liftoff),
-        _chunk_bounds(P, chunk_size), int(max(rec_stride, 0)), rec,
-        acc, pint, div, div_step,
-    )
+    out = KernelOutputs(rec=rec, acc=acc, pint=pint, diverged=div, div_step=div_step)
+    ctrl = KernelController(
+        kind=kind, c_sky=c_sky, surfaces=np.ascontiguousarray(surfaces, dtype=np.float64),
+        inv_vs=inv_vs, inv_as=inv_as, f_max=f_max, lqr_k=lqr_k, lqr_kr=lqr_kr, pair=pair, hp=hp)
+    ride_kernel(*_kernel_args(setup, plant, ctrl, _chunk_bounds(P, chunk_size), rec_stride),
+                out)
     if n_rec and div[0]:
         # Candidate 0 is the recorded one: nothing after its divergence is a state of the car.
         rec[np.arange(n_rec) * rec_stride >= div_step[0]] = np.nan
     return _metrics(setup, acc, pint, div.astype(bool), div_step), rec
 
 
+def _kernel_args(setup: RideSetup, plant: _PlantArrays, ctrl: KernelController,
+                 chunk_bounds: np.ndarray, rec_stride: int
+                 ) -> tuple[KernelRoad, KernelPlant, KernelController, np.ndarray, KernelRun]:
+    """The kernel's inputs (every argument of :func:`.kernel.ride_kernel` but ``out``)."""
+    mats = plant.matrices
+    road = KernelRoad(z_road=setup.z_road_m, seg_index=setup.seg_index,
+                      seg_dt=setup.seg_duration_s)
+    kplant = KernelPlant(
+        x0=plant.x0, sym_ok=bool(mats.symmetric), phi_s=mats.phi_sym, gam_s=mats.gam_sym,
+        phi_a=mats.phi_anti, gam_a=mats.gam_anti, phi_m=mats.phi, gu_m=mats.gamma_u,
+        gr0_m=mats.gamma_r0, gr1_m=mats.gamma_r1, gc_m=mats.gamma_c,
+        lag_decay=float(mats.lag_decay), corner=plant.corner, body=plant.body,
+        liftoff=bool(setup.params.suspension.tyre_liftoff))
+    run = KernelRun(
+        dt=float(setup.dt_s),
+        extrapolate=bool(setup.params.simulation.command_midstep_extrapolation),
+        sos_k=setup.sos_wk, sos_e=setup.sos_we, chunk_bounds=chunk_bounds,
+        rec_stride=int(max(rec_stride, 0)))
+    return road, kplant, ctrl, _actuator_array(setup), run
+
+
 def _actuator_array(setup: RideSetup) -> np.ndarray:
-    """The kernel's actuator array (entries :data:`.kernel.ACT`) from ``params.actuator``."""
+    """The kernel's actuator array (entries :data:`.layout.ACT`) from ``params.actuator``."""
     a = setup.params.actuator
     em = a.electromagnetic
     vals = {
@@ -522,14 +567,21 @@ def _actuator_array(setup: RideSetup) -> np.ndarray:
     return out
 
 
+def vibration_dose_value(sum_fourth: Any, dt: float) -> Any:
+    """VDV = (Σ_k a_w,k⁴·dt)^¼ (ISO 2631-1 §6.3.2, Eq. 8) from the streamed Σ a_w⁴."""
+    return (np.asarray(sum_fourth) * dt) ** 0.25
+
+
 def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.ndarray,
              div_step: np.ndarray) -> RideMetrics:
     n = max(setup.n_steps, 1)
     dt = setup.dt_s
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):
         az = np.sqrt(acc[:, ACC_AW2] / n)
         ath = np.sqrt(acc[:, ACC_AW2 + 1] / n)
         aph = np.sqrt(acc[:, ACC_AW2 + 2] / n)
+        vdv = vibration_dose_value(acc[:, ACC_AW4:ACC_AW4 + 3], dt)
+        crest = acc[:, ACC_AW_PEAK] / az
     vals = {
         "ride_index_m_s2": np.asarray(ride_index(az, ath, aph), dtype=float).reshape(-1),
         "a_z_w_rms_m_s2": az,
@@ -547,6 +599,10 @@ def _metrics(setup: RideSetup, acc: np.ndarray, pint: np.ndarray, diverged: np.n
         "power_limit_fraction": acc[:, ACC_POWER_LIMIT] / n,
         "airborne_fraction": acc[:, ACC_AIRBORNE] / n,
         "tyre_load_rms_N": np.sqrt(acc[:, ACC_TYRE2] / (4 * n)),
+        "vdv_z_m_s175": vdv[:, 0],
+        "vdv_pitch_rad_s175": vdv[:, 1],
+        "vdv_roll_rad_s175": vdv[:, 2],
+        "crest_factor_z": crest,
     }
     for key in vals:
         vals[key] = np.where(diverged, np.nan, vals[key])

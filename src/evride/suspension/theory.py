@@ -46,6 +46,7 @@ import scipy.linalg
 
 from ..errors import ParameterError
 from ..params import Parameters, SuspensionParams
+from .layout import CORNERS
 
 __all__ = [
     "CORNERS",
@@ -68,8 +69,6 @@ __all__ = [
     "white_velocity_intensity",
 ]
 
-#: Corner order (architecture.md).
-CORNERS = ("FL", "FR", "RL", "RR")
 #: Reference spatial frequency of ISO 8608 (cycles/m).
 ISO8608_N0_CYCLES_PER_M = 0.1
 
