@@ -9,9 +9,8 @@ that tunes the fuzzy membership functions.
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 from . import cycles, errors, params
+from ._version import __version__
 from .config import load_config
 from .params import Parameters, get_parameter_set
 

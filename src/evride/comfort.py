@@ -27,18 +27,16 @@ Examples
 
 from __future__ import annotations
 
-import csv
 import difflib
-import io
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
 
 import numpy as np
 import numpy.typing as npt
 import scipy.signal
 
+from ._reference import read_reference_rows
 from .errors import DataError, ParameterError
 from .params._checks import check_time_step
 
@@ -115,11 +113,8 @@ def _parse_float(text: str) -> float:
 
 @lru_cache(maxsize=1)
 def _load_table() -> dict[str, WeightingParams]:
-    path = resources.files("evride") / "data" / "reference" / _TABLE
-    text = path.read_text(encoding="utf-8")
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     out: dict[str, WeightingParams] = {}
-    for row in csv.DictReader(io.StringIO("\n".join(lines))):
+    for row in read_reference_rows(_TABLE):
         try:
             out[row["weighting"]] = WeightingParams(
                 name=row["weighting"],

@@ -52,6 +52,7 @@ if TYPE_CHECKING:  # the powertrain (scipy) is imported when a chain runs, not o
     from .powertrain.drive import DriveResult, TractionTrace
 
 __all__ = [
+    "DESIGN_METRIC_KEYS",
     "METRIC_KEYS",
     "RIDE_ONLY_KEYS",
     "THERMAL_KEYS",
@@ -63,16 +64,18 @@ __all__ = [
 
 #: design.md §6 metric keys of every coupled evaluation (``objective`` is added by the optimiser);
 #: the full dict has more (powertrain extras, every ride key, ``diverged``).
-METRIC_KEYS = (
+DESIGN_METRIC_KEYS = (
     "distance_km", "duration_s", "max_speed_kmh",
     "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
     "soc_init", "soc_end", "ah_throughput", "q_loss_pct",
     "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm",
     "avg_power_consumed_w", "avg_power_regenerated_w",
 )
+#: Former name of :data:`DESIGN_METRIC_KEYS` (exported by :mod:`evride.optimize`).
+METRIC_KEYS = DESIGN_METRIC_KEYS
 
 #: RideMetrics fields carried into the metric dict besides
-#: :data:`evride.suspension.METRIC_KEYS` (which are all carried).
+#: :data:`evride.suspension.RIDE_METRIC_KEYS` (which are all carried).
 RIDE_ONLY_KEYS = ("divergence_time_s",)
 
 
@@ -104,8 +107,8 @@ def thermal_metrics(bt: Any, fade_temperature_K: np.ndarray) -> dict[str, np.nda
 def ride_metrics_dict(ride: Any) -> dict[str, np.ndarray]:
     """The ride part of the metric dict (arrays (P,)).
 
-    The keys are :data:`evride.suspension.METRIC_KEYS` (in that order) plus
-    :data:`RIDE_ONLY_KEYS`, so a metric added to ``RideMetrics`` and ``METRIC_KEYS`` reaches
+    The keys are :data:`evride.suspension.RIDE_METRIC_KEYS` (in that order) plus
+    :data:`RIDE_ONLY_KEYS`, so a metric added to ``RideMetrics`` and ``RIDE_METRIC_KEYS`` reaches
     every command without a change here. A key the ride does not have is left out.
 
     Parameters
@@ -114,7 +117,7 @@ def ride_metrics_dict(ride: Any) -> dict[str, np.ndarray]:
         Output of :func:`evride.suspension.run_ride_batch` (or the metrics of a single run).
     """
     # imported here: `evride drive` couples without ever loading the numba ride kernel
-    from .suspension.ride import METRIC_KEYS as RIDE_KEYS
+    from .suspension.ride import RIDE_METRIC_KEYS as RIDE_KEYS
 
     get = ride.get if isinstance(ride, Mapping) else (lambda k, d=None: getattr(ride, k, d))
     out: dict[str, np.ndarray] = {}

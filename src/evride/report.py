@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from ._corners import CORNERS
 from .errors import DataError
 from .io import staged_dir
 
@@ -70,7 +71,7 @@ FIGURE_FILES = (
     "fig_control_surfaces.png",
 )
 
-CORNERS = ("FL", "FR", "RL", "RR")
+# CORNERS: evride._corners (imported above), the one corner order.
 
 
 @dataclass(frozen=True)

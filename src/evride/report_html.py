@@ -470,7 +470,7 @@ def _versions(d: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _current_versions() -> dict[str, str]:
-    from .study import versions
+    from ._version import versions
 
     return versions()
 

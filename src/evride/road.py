@@ -23,11 +23,9 @@ Examples
 from __future__ import annotations
 
 import csv
-import io
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
 from os import PathLike
 from pathlib import Path
 
@@ -35,6 +33,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.fft
 
+from ._reference import read_reference_rows
 from .cycles import DriveCycle
 from .errors import DataError, ParameterError
 from .params._checks import positive_value
@@ -218,11 +217,8 @@ class WheelInputs:
 
 @lru_cache(maxsize=1)
 def _class_table() -> dict[str, dict[str, float]]:
-    path = resources.files("evride") / "data" / "reference" / _CLASS_TABLE
-    text = path.read_text(encoding="utf-8")
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     out: dict[str, dict[str, float]] = {}
-    for row in csv.DictReader(io.StringIO("\n".join(lines))):
+    for row in read_reference_rows(_CLASS_TABLE):
         out[row["class"]] = {
             level: (float(row[f"Gd_n0_{level}_1e-6m3"]) * 1e-6
                     if row[f"Gd_n0_{level}_1e-6m3"].strip() else math.nan)

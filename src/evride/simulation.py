@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-import platform
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ._version import versions as _versions
 from .control.base import FUZZY, ControllerBatch
 from .control.factory import canonical_name, make
 from .cycles import DriveCycle
@@ -39,16 +39,6 @@ __all__ = ["SAVE_FORMATS", "Result", "Simulation"]
 
 #: file extensions understood by :meth:`Result.save`
 SAVE_FORMATS = (".csv", ".parquet", ".json")
-
-
-def _versions() -> dict[str, str]:
-    import numba
-    import scipy
-
-    from . import __version__
-
-    return {"evride": __version__, "numpy": np.__version__, "scipy": scipy.__version__,
-            "numba": numba.__version__, "python": platform.python_version()}
 
 
 @dataclass(eq=False)

@@ -22,7 +22,6 @@ resume). Table 5 and the figures are drawn from the saved files by
 from __future__ import annotations
 
 import logging
-import platform
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -31,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__, versions
 from .errors import ParameterError
 from .io import atomic_write_json, staged_dir
 from .params import Parameters
@@ -99,17 +98,6 @@ class StudyResult:
     files: list[Path]
     wall_time_s: float
     optimizations: dict[str, Any] = field(default_factory=dict, repr=False)
-
-
-def versions() -> dict[str, str]:
-    """Versions of evride, Python and the numerical libraries behind a result."""
-    import numba
-    import pymoo
-    import scipy
-
-    return {"evride": __version__, "python": platform.python_version(),
-            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__,
-            "pymoo": pymoo.__version__}
 
 
 def _floats(d: Mapping[str, Any]) -> dict[str, Any]:

@@ -85,7 +85,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import __version__
+from ._version import __version__
 from .config import apply_overrides, read_toml
 from .control.base import CONTROLLER_NAMES, PAPER_CONTROLLER_NAMES
 from .cycles import DriveCycle

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from evride._reference import read_reference_csv
 from evride.errors import ParameterError
 from evride.params import get_parameter_set
 from evride.powertrain import FadeInputs, capacity_fade, project_fade, simulate_battery
-from evride.powertrain._data import read_reference_csv
 from evride.powertrain.aging import WANG2011
 
 P = get_parameter_set("paper")

@@ -82,15 +82,15 @@ def test_battery_demand_sums_in_one_order(cyc, params) -> None:  # type: ignore[
 def test_ride_keys_follow_the_suspension_metric_keys(monkeypatch, cyc, params) -> None:  # type: ignore[no-untyped-def]
     import evride.suspension.ride as ride_mod
 
-    ride = {k: np.array([1.0, 2.0]) for k in ride_mod.METRIC_KEYS if k != "diverged"}
+    ride = {k: np.array([1.0, 2.0]) for k in ride_mod.RIDE_METRIC_KEYS if k != "diverged"}
     ride["diverged"] = np.array([0, 1])
     ride["divergence_time_s"] = np.array([np.nan, 3.0])
     ride["not_a_metric"] = np.array([9.0, 9.0])
     out = ride_metrics_dict(ride)
-    assert tuple(out) == (*ride_mod.METRIC_KEYS, *RIDE_ONLY_KEYS)
+    assert tuple(out) == (*ride_mod.RIDE_METRIC_KEYS, *RIDE_ONLY_KEYS)
     assert out["diverged"].dtype == bool and out["diverged"].tolist() == [False, True]
-    # a metric a colleague adds to RideMetrics / METRIC_KEYS flows through with no change here
-    monkeypatch.setattr(ride_mod, "METRIC_KEYS", (*ride_mod.METRIC_KEYS, "copper_loss_J"))
+    # a metric a colleague adds to RideMetrics / RIDE_METRIC_KEYS flows through with no change here
+    monkeypatch.setattr(ride_mod, "RIDE_METRIC_KEYS", (*ride_mod.RIDE_METRIC_KEYS, "copper_loss_J"))
     ride["copper_loss_J"] = np.array([5.0, 6.0])
     tr = traction_power(cyc, params)
     _, m = couple(tr, np.zeros((2, len(cyc) - 1)), params, cyc, ride=ride)

@@ -97,6 +97,8 @@ def test_fuzzy_table_header_is_what_control_tables_writes() -> None:
 
 
 def test_one_corner_order() -> None:
-    for mod in (layout, fullcar, kernel, theory, reference):
+    from evride import report
+
+    for mod in (layout, fullcar, kernel, theory, reference, report):
         assert mod.CORNERS is _corners.CORNERS
     assert _corners.CORNERS == ("FL", "FR", "RL", "RR")

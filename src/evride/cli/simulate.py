@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     from ._common import check_out_dir
     check_out_dir(args.out)  # a bad --out fails before any work
     from ..simulation import Simulation
-    from ..suspension import METRIC_KEYS as RIDE_KEYS
+    from ..suspension import RIDE_METRIC_KEYS as RIDE_KEYS
 
     params = params_from_args(args)
     road: dict[str, Any] = {}

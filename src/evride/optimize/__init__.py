@@ -15,7 +15,7 @@
 from __future__ import annotations
 
 from .checkpoint import CHECKPOINT_NAME, Checkpoint
-from .evaluator import METRIC_KEYS, GeneEvaluator, StudyEvaluator
+from .evaluator import DESIGN_METRIC_KEYS, METRIC_KEYS, GeneEvaluator, StudyEvaluator
 from .executors import Executor, InProcessExecutor, concat_metrics
 from .pareto import ParetoResult, pareto_tune
 from .problem import ControllerTuningProblem
@@ -24,6 +24,7 @@ from .runner import HISTORY_COLUMNS, OptimizationResult, optimize_controller
 
 __all__ = [
     "CHECKPOINT_NAME",
+    "DESIGN_METRIC_KEYS",
     "HISTORY_COLUMNS",
     "METRIC_KEYS",
     "Checkpoint",

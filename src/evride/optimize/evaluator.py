@@ -17,13 +17,14 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from ..control.base import ControllerBatch
-from ..coupling import METRIC_KEYS
+from ..coupling import DESIGN_METRIC_KEYS, METRIC_KEYS
 from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 
-# METRIC_KEYS (the docs/design.md §6 keys) lives in evride.coupling; re-exported for the optimiser.
-__all__ = ["METRIC_KEYS", "GeneEvaluator", "StudyEvaluator"]
+# DESIGN_METRIC_KEYS (the docs/design.md §6 keys; METRIC_KEYS its former name) lives in
+# evride.coupling; re-exported for the optimiser.
+__all__ = ["DESIGN_METRIC_KEYS", "METRIC_KEYS", "GeneEvaluator", "StudyEvaluator"]
 
 
 @runtime_checkable
@@ -215,9 +216,9 @@ class StudyEvaluator:
     def evaluate(self, batch: ControllerBatch) -> dict[str, np.ndarray]:
         """Metrics of a batch of P controllers (dict of arrays of shape (P,)).
 
-        Returns the design.md §6 keys (:data:`METRIC_KEYS`), the powertrain extras, ``diverged``
-        and every other ride key (:func:`evride.coupling.ride_metrics_dict`: weighted RMS
-        components, actuator energies, airborne fraction, tyre load RMS, ...).
+        Returns the design.md §6 keys (:data:`DESIGN_METRIC_KEYS`), the powertrain extras,
+        ``diverged`` and every other ride key (:func:`evride.coupling.ride_metrics_dict`:
+        weighted RMS components, actuator energies, airborne fraction, tyre load RMS, ...).
         """
         from ..coupling import couple
         from ..suspension import run_ride_batch

@@ -713,7 +713,7 @@ def pareto_tune(
         _reference_directions(m, pop_size)  # a too small population fails before any work
     import pymoo
 
-    from .. import __version__
+    from .._version import __version__
 
     settings: dict[str, Any] = {
         "kind": "pareto",

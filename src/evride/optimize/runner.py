@@ -250,7 +250,7 @@ def _settings(evaluator: GeneEvaluator, params: Parameters, pop_size: int, n_gen
               seed: int, lo: np.ndarray, hi: np.ndarray, default: np.ndarray) -> dict[str, Any]:
     import pymoo
 
-    from .. import __version__
+    from .._version import __version__
 
     opt = params.optimizer
     return {

@@ -16,6 +16,7 @@ from __future__ import annotations
 from .aging import FadeInputs, capacity_fade, project_fade
 from .battery import BATTERY_FLAGS, BatteryTrace, PackTables, pack_tables, simulate_battery
 from .drive import (
+    DRIVE_METRIC_KEYS,
     METRIC_KEYS,
     DriveResult,
     LimitEvents,
@@ -28,6 +29,7 @@ from .motor import MotorModel
 
 __all__ = [
     "BATTERY_FLAGS",
+    "DRIVE_METRIC_KEYS",
     "METRIC_KEYS",
     "BatteryTrace",
     "DriveResult",

@@ -31,9 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from .._reference import read_reference_csv
 from ..errors import ParameterError
 from ..params import BatteryParams, Parameters
-from ._data import read_reference_csv
 from .thermal import KELVIN, cooling_heat, pack_thermal
 
 __all__ = [

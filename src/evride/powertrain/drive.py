@@ -50,8 +50,8 @@ from .motor import RPM_PER_RAD_S, MotorModel
 if TYPE_CHECKING:  # pandas is imported lazily (only to_dataframe needs it)
     import pandas as pd
 
-__all__ = ["TRACE_MISS_KMH", "DriveResult", "LimitEvents", "TractionTrace", "simulate_drive",
-           "traction_power"]
+__all__ = ["DRIVE_METRIC_KEYS", "METRIC_KEYS", "TRACE_MISS_KMH", "DriveResult", "LimitEvents",
+           "TractionTrace", "simulate_drive", "traction_power"]
 
 # A request counts as limited only if it exceeds the limit by more than round-off.
 _TOL = 1e-9
@@ -387,7 +387,7 @@ def _reintegrate(cycle: DriveCycle, rl: RoadLoad, pts: dict[str, np.ndarray],
 
 #: metric keys of :attr:`DriveResult.metrics` (docs/design.md §6 plus limit counts and the
 #: nothing-silently-wrong checks: trace miss, SOC floor, energy the pack could not deliver)
-METRIC_KEYS = (
+DRIVE_METRIC_KEYS = (
     "distance_km", "duration_s", "max_speed_kmh", "mean_speed_kmh", "idle_time_s", "n_stops",
     "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
     "soc_init", "soc_end", "soc_min", "ah_throughput", "q_loss_pct",
@@ -397,6 +397,8 @@ METRIC_KEYS = (
     "driveline_loss_energy_kwh", "trace_miss_max_kmh", "trace_miss_time_s", "soc_floor_hit",
     "battery_undelivered_energy_kwh",
 )
+#: Former name of :data:`DRIVE_METRIC_KEYS` (exported by :mod:`evride.powertrain`).
+METRIC_KEYS = DRIVE_METRIC_KEYS
 
 
 @dataclass(frozen=True, eq=False)
@@ -475,7 +477,7 @@ class DriveResult:
         """Metrics with the docs/design.md §6 keys (and limit-event counts).
 
         Plain Python numbers for a single candidate (P = 1), (P,) arrays otherwise; keys in
-        :data:`METRIC_KEYS`. ``wh_per_km`` is the net battery energy per distance; the
+        :data:`DRIVE_METRIC_KEYS`. ``wh_per_km`` is the net battery energy per distance; the
         ``limit_events_*`` values count limited intervals. ``trace_miss_max_kmh`` is
         max |achieved − cycle speed| and ``trace_miss_time_s`` the time more than
         :data:`TRACE_MISS_KMH` off the cycle (module docstring); ``soc_floor_hit`` counts the

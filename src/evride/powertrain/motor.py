@@ -34,8 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
+from .._reference import read_reference_csv
 from ..params import MotorParams
-from ._data import read_reference_csv
 
 __all__ = ["RPM_PER_RAD_S", "MotorModel"]
 

@@ -1,4 +1,9 @@
-"""Reading the vendored reference tables (``evride/data/reference/*.csv``)."""
+"""Reading the vendored reference tables (``evride/data/reference/*.csv``): the one reader.
+
+Battery tables, the motor map, the ISO 2631-1 filter parameters and the ISO 8608 road
+classes all come through :func:`read_reference_csv` (or :func:`read_reference_rows`, the
+same rows as dicts keyed by the header).
+"""
 
 from __future__ import annotations
 
@@ -6,9 +11,9 @@ import csv
 import functools
 from importlib import resources
 
-from ..errors import DataError
+from .errors import DataError
 
-__all__ = ["read_reference_csv"]
+__all__ = ["read_reference_csv", "read_reference_rows"]
 
 
 @functools.cache
@@ -27,3 +32,9 @@ def read_reference_csv(name: str) -> tuple[tuple[str, ...], tuple[tuple[str, ...
     header = tuple(h.strip() for h in next(reader))
     rows = tuple(tuple(c.strip() for c in row) for row in reader)
     return header, rows
+
+
+def read_reference_rows(name: str) -> list[dict[str, str]]:
+    """The rows of a bundled reference CSV as dicts keyed by its (stripped) header."""
+    header, rows = read_reference_csv(name)
+    return [dict(zip(header, row, strict=False)) for row in rows]
