@@ -39,7 +39,7 @@ def test_paper_targets_on_30_s_heads_json_and_outputs(tmp_path, capsys):
     argv = ["calibrate", "--targets", "paper", "--duration", "30", "--max-evaluations", "8",
             "--json", "--out", str(out)]
     assert main(argv) == 0
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["context"]["details"]
     assert data["targets"] == "paper" and data["seed"] == 1
     assert list(data["cycles"]) == ["udds", "nedc", "wltc3b"]
     assert len(data["table"]) == 15
@@ -51,6 +51,10 @@ def test_paper_targets_on_30_s_heads_json_and_outputs(tmp_path, capsys):
     assert set(data["fitted"]) == {"gd_n0_m3", "max_force_N", "velocity_scale_m_per_s"}
     v = data["verdict"]
     assert isinstance(v["consistent"], bool) and v["explanation"]
+    cert = data["certificate"]
+    assert cert["loop_gain"] == pytest.approx(data["loop_gain"]) and cert["loop_gain"] <= 1.0
+    assert set(data["fits"]["power"]["certificate"]) == {"loop_gain", "spectral_radius",
+                                                        "admissible"}
     assert {q["status"] for q in v["quantities"]} <= {
         "met jointly", "met alone, not jointly", "not met even alone"}
     # files: the memo, the table, the JSON and a loadable config with the fitted values
@@ -69,14 +73,14 @@ def test_paper_targets_on_30_s_heads_json_and_outputs(tmp_path, capsys):
     # the config reproduces the fitted metrics exactly (same road seed, same kernel)
     assert main(["simulate", "--config", str(out / "calibrated.toml"), "--cycle", "nedc",
                  "--duration", "30", "--json"]) == 0
-    sim = json.loads(capsys.readouterr().out)
+    sim = json.loads(capsys.readouterr().out)["results"][0]["metrics"]
     for r in data["table"]:
         if r["cycle"] == "nedc":
             assert sim[r["quantity"]] == r["fitted"], r["quantity"]
 
     # resume of the finished run: everything replayed, nothing simulated, same result
     assert main([*argv[:-2], "--resume", str(out)]) == 0
-    again = json.loads(capsys.readouterr().out)
+    again = json.loads(capsys.readouterr().out)["context"]["details"]
     assert again["evaluations"]["simulated"] == 0
     for key in ("fitted", "table", "fits", "verdict", "sensitivities"):
         assert again[key] == data[key], key

@@ -676,6 +676,20 @@ class CalibrationResult:
         p = self.calibrated_params()
         return float(loop_gain(default_breakpoints(p.control), p.control, p.suspension))
 
+    def certificate(self, fit: str = "joint") -> dict[str, Any]:
+        """Stability certificate of a fit's controller
+        (:func:`evride.control.stability.certify_tables`): the acceleration-loop gain bound,
+        the spectral radius of the discrete closed loop linearised at the origin, and whether
+        both are below 1 (admissible). A radius at 1 flags a self-excited controller."""
+        from ..control import make
+        from ..control.stability import certify_tables
+
+        p = apply_values(self.params, self.fits[fit].values)
+        c = certify_tables(make("fuzzy", p).surfaces, p)
+        return {"loop_gain": float(c.loop_gain[0]),
+                "spectral_radius": float(c.spectral_radius[0]),
+                "admissible": bool(c.admissible[0])}
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of ``--json`` and ``calibration.json``."""
         specs = []
@@ -695,10 +709,11 @@ class CalibrationResult:
             "residual": self.targets.fit.residual, "tolerance": self.targets.fit.tolerance,
             "parameters": specs, "fitted": self.fitted_values,
             "table": self.rows("joint"),
-            "fits": {k: {**v.to_dict(), "table": self.rows(k)} for k, v in self.fits.items()},
+            "fits": {k: {**v.to_dict(), "certificate": self.certificate(k), "table": self.rows(k)}
+                     for k, v in self.fits.items()},
             "caps": self.caps,
             "verdict": self.verdict, "sensitivities": self.sensitivities,
-            "loop_gain": self.loop_gain(),
+            "loop_gain": self.loop_gain(), "certificate": self.certificate(),
             "evaluations": self.stats, "wall_s": self.wall_s,
         }
 

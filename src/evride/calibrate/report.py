@@ -136,9 +136,12 @@ def print_report(result: CalibrationResult, out: Path | None = None) -> None:
     for name, c in result.caps.items():
         con.print(f"{name}: upper bound {c['hi_given']:g} lowered to {c['hi']:.5g} by the "
                   f"{c['reason']} (fit.max_loop_gain)", highlight=False)
-    con.print(f"acceleration-loop gain bound of the calibrated controller: "
-              f"{result.loop_gain():.3g} (below 1 the Dd loop cannot run away; above, it may)",
-              highlight=False)
+    cert = result.certificate()
+    con.print("stability certificate of the calibrated controller: loop-gain bound "
+              f"{cert['loop_gain']:.3g}, spectral radius of the closed loop linearised at the "
+              f"origin {cert['spectral_radius']:.4f} — "
+              + ("admissible (both < 1)" if cert["admissible"] else
+                 "NOT admissible: the controller may excite itself"), highlight=False)
     for line in result.verdict["explanation"]:
         con.print("• " + line, highlight=False)
     s = result.stats
