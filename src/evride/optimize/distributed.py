@@ -58,7 +58,8 @@ from ..errors import ParameterError
 if TYPE_CHECKING:  # pragma: no cover
     from distributed import Client, Future, LocalCluster
 
-__all__ = ["DaskExecutor", "dask_client", "require_distributed", "start_local_cluster"]
+__all__ = ["DaskExecutor", "dask_client", "limit_numba_threads", "require_distributed",
+           "start_local_cluster"]
 
 logger = logging.getLogger(__name__)
 
@@ -202,8 +203,8 @@ def _shutdown(client: Client | None, cluster: LocalCluster | None) -> None:
             cluster.close()
 
 
-def _limit_numba_threads(n: int) -> None:
-    """Run this thread's numba parallel regions on at most ``n`` threads."""
+def limit_numba_threads(n: int) -> None:
+    """Run this thread's numba parallel regions on at most ``n`` threads (on a worker)."""
     import numba
 
     # set_num_threads is per calling thread and may not exceed the pool size fixed by
@@ -211,11 +212,14 @@ def _limit_numba_threads(n: int) -> None:
     numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
 
 
+_limit_numba_threads = limit_numba_threads  # former private name
+
+
 def _evaluate_chunk(evaluator: Any, genes: np.ndarray,
                     numba_threads: int | None) -> dict[str, np.ndarray]:
     """Worker side: one batched evaluation of a chunk of the population."""
     if numba_threads is not None:
-        _limit_numba_threads(numba_threads)
+        limit_numba_threads(numba_threads)
     return evaluator.evaluate_genes(genes)
 
 

@@ -1,0 +1,119 @@
+"""The sweep's results: the table (parquet/CSV), the JSON summary and the plot."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..io import atomic_write_bytes, atomic_write_text
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+from .spec import RESULT_METRICS, SweepSpec
+
+
+def _cell(value: Any) -> Any:
+    if isinstance(value, (list, tuple, dict)):
+        return json.dumps(value)
+    return value
+
+
+def _table(spec: SweepSpec, records: Mapping[str, dict[str, Any]]) -> pd.DataFrame:
+    import pandas as pd
+
+    rows = []
+    extra: list[str] = []
+    for p in spec.points:
+        m = records[p.point_id]
+        row: dict[str, Any] = {"point": p.index, "point_id": p.point_id, "cycle": p.cycle,
+                               "seed": p.seed, "controller": p.controller}
+        for key in spec.swept_keys:
+            if key in p.values:
+                row[key] = _cell(p.values[key])
+            else:
+                # a listed point that does not set a swept key takes the resolved value
+                section, _, name = key.partition(".")
+                row[key] = _cell(getattr(getattr(p.params, section), name))
+        for k in RESULT_METRICS:
+            row[k] = m.get(k, math.nan)
+        for k, v in m.items():
+            if k not in RESULT_METRICS:
+                if k not in extra:
+                    extra.append(k)
+                row[k] = v
+        rows.append(row)
+    cols = ["point", "point_id", "cycle", "seed", "controller", *spec.swept_keys,
+            *RESULT_METRICS, *extra]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def _write_outputs(spec: SweepSpec, table: pd.DataFrame, out: Path) -> list[Path]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    buf = pa.BufferOutputStream()
+    pq.write_table(pa.Table.from_pandas(table, preserve_index=False), buf)
+    atomic_write_bytes(out / "results.parquet", buf.getvalue().to_pybytes())
+    atomic_write_text(out / "results.csv", table.to_csv(index=False, float_format="%.17g"))
+    plot_name = f"sweep_{spec.metric}.png"
+    atomic_write_bytes(out / plot_name, _plot(spec, table))
+    return [Path("results.parquet"), Path("results.csv"), Path(plot_name)]
+
+
+def _plot(spec: SweepSpec, table: pd.DataFrame) -> bytes:
+    """PNG of the metric against the first swept key, a panel per cycle.
+
+    One line per controller and combination of the other swept keys; with several seeds the
+    line is the seed mean and the bars span min..max. Without swept keys: bars per controller.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    metric = spec.metric
+    cycles = list(dict.fromkeys(table["cycle"]))
+    fig = Figure(figsize=(5.0 * len(cycles), 3.8), layout="constrained")
+    axes = fig.subplots(1, len(cycles), squeeze=False)[0]
+    x_key = spec.swept_keys[0] if spec.swept_keys else None
+    others = list(spec.swept_keys[1:])
+    for ax, cyc in zip(axes, cycles, strict=True):
+        sub = table[table["cycle"] == cyc]
+        if x_key is None:
+            stats = sub.groupby("controller", sort=False)[metric].agg(["mean", "min", "max"])
+            pos = np.arange(len(stats))
+            ax.bar(pos, stats["mean"], yerr=[stats["mean"] - stats["min"],
+                                             stats["max"] - stats["mean"]], capsize=3)
+            ax.set_xticks(pos, list(stats.index))
+        else:
+            xs = list(dict.fromkeys(sub[x_key]))
+            numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in xs)
+            pos_of = {v: (float(v) if numeric else float(i)) for i, v in enumerate(xs)}
+            for label, line in sub.groupby(["controller", *others], sort=False):
+                lab = label if isinstance(label, tuple) else (label,)
+                stats = line.groupby(x_key, sort=False)[metric].agg(["mean", "min", "max"])
+                order = sorted(stats.index, key=lambda v: pos_of[v])
+                stats = stats.loc[order]
+                x = [pos_of[v] for v in stats.index]
+                name = ", ".join([str(lab[0]), *(f"{k}={v}" for k, v in zip(others, lab[1:],
+                                                                           strict=True))])
+                ax.errorbar(x, stats["mean"], yerr=[stats["mean"] - stats["min"],
+                                                    stats["max"] - stats["mean"]],
+                            marker="o", capsize=3, label=name)
+            if not numeric:
+                ax.set_xticks([pos_of[v] for v in xs], [str(v) for v in xs])
+            ax.set_xlabel(x_key)
+            ax.legend(fontsize="small")
+        ax.set_title(str(cyc))
+        ax.set_ylabel(metric)
+        ax.grid(True, alpha=0.3)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
