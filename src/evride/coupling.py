@@ -228,7 +228,8 @@ def couple(traction: TractionTrace, actuator_power_W: np.ndarray | None, params:
 
         bt = simulate_battery(power, traction.dt_s, params, soc_init=soc_init,
                               temperature_C=temperature_C)
-        t_fade = arrhenius_temperature_K(bt.temperature_C[:, :-1], np.abs(bt.current_A) * bt.dt_s,
+        temp_c = np.asarray(bt.temperature_C)  # set: temperature_C was passed in
+        t_fade = arrhenius_temperature_K(temp_c[:, :-1], np.abs(bt.current_A) * bt.dt_s,
                                          params, bt.mean_c_rate)
         q = np.atleast_1d(capacity_fade(bt.ah_throughput, bt.soc_min, params,
                                         temperature_K=t_fade, c_rate=bt.mean_c_rate))

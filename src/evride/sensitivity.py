@@ -298,7 +298,8 @@ class _Memo:
         if self.dir is None:
             return
         buf = io.BytesIO()
-        np.savez(buf, __X__=X, **{k: np.asarray(v) for k, v in y.items()})
+        arrays: dict[str, Any] = {k: np.asarray(v) for k, v in y.items()}
+        np.savez(buf, __X__=X, **arrays)
         atomic_write_bytes(self._path(key), buf.getvalue())
 
 

@@ -159,9 +159,10 @@ class ControllerBatch:
             kind=self.kind,
             skyhook_damping_Ns_per_m=self.skyhook_damping_Ns_per_m[idx],
             surfaces=self.surfaces[idx],
-            velocity_scale_m_per_s=self.velocity_scale_m_per_s[idx],
-            acceleration_scale_m_per_s2=self.acceleration_scale_m_per_s2[idx],
-            max_force_N=self.max_force_N[idx],
+            # arrays of shape (P,) after __post_init__ (a float is accepted on construction)
+            velocity_scale_m_per_s=np.asarray(self.velocity_scale_m_per_s)[idx],
+            acceleration_scale_m_per_s2=np.asarray(self.acceleration_scale_m_per_s2)[idx],
+            max_force_N=np.asarray(self.max_force_N)[idx],
             genes=None if self.genes is None else self.genes[idx],
             lqr_gain=None if self.lqr_gain is None else self.lqr_gain[idx],
             lqr_road_gain=None if self.lqr_road_gain is None else self.lqr_road_gain[idx],

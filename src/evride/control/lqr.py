@@ -233,12 +233,12 @@ def lqr_batch(params: Parameters, size: int = 1, *, weights: object = None) -> C
     else:
         w = np.atleast_2d(np.asarray(weights, dtype=float))
         if w.ndim != 2 or w.shape[1] != 3:
-            raise ParameterError(f"LQR weights of shape {np.shape(weights)} must be (P, 3)")
+            raise ParameterError(f"LQR weights of shape {w.shape} must be (P, 3)")
     designs = {}
     gains = np.empty((w.shape[0], 4, 18))
     road = np.empty((w.shape[0], 4, 4))
     for p, row in enumerate(w):
-        key = tuple(float(v) for v in row)
+        key = (float(row[0]), float(row[1]), float(row[2]))
         if key not in designs:
             designs[key] = lqr_design(params.suspension, params.actuator, key)
         gains[p] = designs[key].gain_kernel

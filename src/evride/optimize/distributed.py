@@ -209,7 +209,8 @@ def limit_numba_threads(n: int) -> None:
 
     # set_num_threads is per calling thread and may not exceed the pool size fixed by
     # NUMBA_NUM_THREADS when numba was first imported in this process.
-    numba.set_num_threads(max(1, min(n, numba.config.NUMBA_NUM_THREADS)))
+    pool = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]  # set from the env
+    numba.set_num_threads(max(1, min(n, pool)))
 
 
 _limit_numba_threads = limit_numba_threads  # former private name
@@ -364,8 +365,9 @@ class DaskExecutor:
                 logger.warning("scattered evaluator lost (status %s); scattering it again",
                                fut.status)
             # hash=False: a random key; tokenizing the evaluator would pickle it twice.
-            self._future = self.client.scatter(self.evaluator, broadcast=True, hash=False)
-        return self._future
+            fut = self.client.scatter(self.evaluator, broadcast=True, hash=False)
+            self._future = fut
+        return fut
 
     def _chunks(self, n: int) -> list[tuple[int, int]]:
         if self.chunk_size is not None:

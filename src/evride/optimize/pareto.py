@@ -213,7 +213,7 @@ def _non_dominated(F: np.ndarray) -> np.ndarray:
     return np.asarray(NonDominatedSorting().do(F, only_non_dominated_front=True), dtype=int)
 
 
-def hypervolume(F: np.ndarray, reference_point: Sequence[float]) -> float:
+def hypervolume(F: np.ndarray, reference_point: Sequence[float] | np.ndarray) -> float:
     """pymoo's HV of the non-dominated points of ``F`` (P, m) that dominate the reference."""
     from pymoo.indicators.hv import HV
 
@@ -225,7 +225,7 @@ def hypervolume(F: np.ndarray, reference_point: Sequence[float]) -> float:
     return float(HV(ref_point=ref)(inside[_non_dominated(inside)]))
 
 
-def knee_index(F: np.ndarray, within: Sequence[float] | None = None) -> int:
+def knee_index(F: np.ndarray, within: Sequence[float] | np.ndarray | None = None) -> int:
     """Index of the knee of a front ``F`` (n, m) by :data:`KNEE_RULE`.
 
     ``within``: only points with every objective below it are candidates (the hypervolume

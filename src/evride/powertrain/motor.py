@@ -148,11 +148,12 @@ class MotorModel:
         if kind == "constant":
             eta = self.params.constant_efficiency
             return np.where(p_mech >= 0.0, p_mech * (1.0 / eta - 1.0), -p_mech * (1.0 - eta))
-        values = self._interp(self._table_coords(w, t)) if w.size else np.zeros(w.shape)
+        interp = self._interp  # set for every map kind but "constant"
+        values = interp(self._table_coords(w, t)) if (interp is not None and w.size) else np.zeros(
+            w.shape)
         if kind == "pmsm_lossmodel":
             return values * (self._speed_scale * self._torque_scale)
-        eta = values
-        return np.where(p_mech >= 0.0, p_mech * (1.0 / eta - 1.0), -p_mech * (1.0 - eta))
+        return np.where(p_mech >= 0.0, p_mech * (1.0 / values - 1.0), -p_mech * (1.0 - values))
 
     def electric_power_W(self, speed_rad_per_s: np.ndarray | float,
                          torque_Nm: np.ndarray | float) -> np.ndarray:

@@ -63,7 +63,7 @@ made in these stages too.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -247,7 +247,7 @@ _NT0 = _NB + 4 * _NC
 # Each stage is its own small compiled function: LLVM vectorises the candidate loops of a
 # small function reliably (in one huge function it gave up and kept the scalar loops with
 # negative-index handling), and the call costs a few ns per step, shared by the chunk.
-_JIT = {"cache": True, "nogil": True, "boundscheck": False}
+_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False}
 
 
 @nb.njit(**_JIT)

@@ -175,9 +175,9 @@ class _Motion:
 
 
 def _fuzzy_command(controller: ControllerBatch, mode: str, breakpoints: np.ndarray | None):
-    vs = float(controller.velocity_scale_m_per_s[0])
-    acs = float(controller.acceleration_scale_m_per_s2[0])
-    fmax = float(controller.max_force_N[0])
+    vs = float(np.asarray(controller.velocity_scale_m_per_s)[0])
+    acs = float(np.asarray(controller.acceleration_scale_m_per_s2)[0])
+    fmax = float(np.asarray(controller.max_force_N)[0])
     if mode == "surface":
         from ..control.fuzzy import interpolate_surface
 
@@ -261,7 +261,9 @@ def _make_rhs(plant: _Plant, controller: ControllerBatch, motion: _Motion,
         elif kind == SKYHOOK:
             command = np.clip(-c_sky * v_corner, -p.max_force, p.max_force)
         else:
-            command = np.clip(fuzzy(v_corner, a_corner), -p.max_force, p.max_force)
+            # fuzzy is set whenever kind == FUZZY (above)
+            command = np.clip(fuzzy(v_corner, a_corner),  # type: ignore[misc]
+                              -p.max_force, p.max_force)
         dforce = (command - force) / p.tau if p.actuated else np.zeros(4)
 
         deriv = np.concatenate([[vzs, vth, vph], vu, [a_zs, a_th, a_ph], a_u, dforce])

@@ -478,7 +478,8 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
                           ("max_force_N", batch.max_force_N)):
             if not (np.all(np.isfinite(val)) and np.all(val > 0)):
                 raise ParameterError(
-                    f"fuzzy ControllerBatch.{name}={val.tolist()!r} must be finite and > 0")
+                    f"fuzzy ControllerBatch.{name}={np.asarray(val).tolist()!r} must be finite "
+                    "and > 0")
         inv_vs = np.ascontiguousarray(1.0 / batch.velocity_scale_m_per_s)
         inv_as = np.ascontiguousarray(1.0 / batch.acceleration_scale_m_per_s2)
         f_max = np.ascontiguousarray(batch.max_force_N, dtype=np.float64)

@@ -39,6 +39,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -752,7 +753,7 @@ def _periodic_responses(susp: SuspensionParams, m: int, spacing: float, v: float
 # --------------------------------------------------------------------------------------------
 def fuzzy_input_variances(
     susp: SuspensionParams,
-    road: object,
+    road: Any,
     speed_m_per_s: float,
     *,
     highpass_Hz: float = 0.1,
@@ -795,7 +796,7 @@ def fuzzy_input_variances(
         lag = np.exp(-2j * np.pi * f * delay_s)
         jw = 2j * np.pi * f
         hp = jw / (jw + 2.0 * np.pi * fc)
-        gains = {"displacement": 1.0, "velocity": jw, "acceleration": jw ** 2,
+        gains: dict[str, Any] = {"displacement": 1.0, "velocity": jw, "acceleration": jw ** 2,
                  "displacement_hp": hp}
         out = {k: np.zeros(f.shape) for k in (*gains, "travel", "travel_rate")}
         for c in CORNERS:

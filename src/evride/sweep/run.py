@@ -122,7 +122,8 @@ def _optimize_group(group: _Group) -> dict[str, dict[str, Any]]:
     (pid, _, _), = group.points
     ev = _make_evaluator(group.cycle, group.params, group.seed)
     res = optimize_controller(ev, group.params, seed=group.seed, progress=False)
-    row = {k: (bool(v) if k == "diverged" else float(v)) for k, v in res.best_metrics.items()}
+    row: dict[str, Any] = {k: (bool(v) if k == "diverged" else float(v))
+                           for k, v in res.best_metrics.items()}
     row["objective"] = float(res.best_J)
     row["objective_reference"] = float(res.reference_terms["J"])
     row["ga_generations"] = int(res.generations_run)
@@ -277,7 +278,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path, *, client: Client | None = N
     pending_points = [p for p in spec.points if p.point_id in pending_ids]
     # one group per distinct point id set (duplicates of a point are computed once)
     seen: set[str] = set()
-    unique = [p for p in pending_points if not (p.point_id in seen or seen.add(p.point_id))]
+    unique = []
+    for p in pending_points:
+        if p.point_id not in seen:
+            seen.add(p.point_id)
+            unique.append(p)
     groups = _make_groups(spec, unique)
     out.mkdir(parents=True, exist_ok=True)
     report()
