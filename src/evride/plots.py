@@ -742,6 +742,57 @@ def plot_pareto_3d(front: np.ndarray, objectives: Sequence[str], *,
     return fig
 
 
+def plot_yardstick(result: Any) -> Figure:
+    """The linear yardstick (issue 9 item 2): RI against mean power and max travel.
+
+    ``result``: an :class:`evride.yardstick.YardstickResult`. Three panels on shared RI axes:
+    RI vs mean net mechanical actuator power (fuzzy front and named fuzzy controllers,
+    skyhook sweep, LQR kernel sweep, LQR frequency-domain curve over the cycle's speed
+    histogram), RI vs mean net electric actuator power (kernel runs) and RI vs max(front,
+    rear) travel (kernel runs). The headline gap is written on the first panel.
+    """
+    t = result.table
+    fig, axs = _new_figure(1, 3, width_per_col=4.6, height_per_row=4.2)
+    panels = (("power_mech_W", "mean net mechanical actuator power (W)"),
+              ("power_electric_W", "mean net electric actuator power (W)"),
+              ("max_travel_mm", "max suspension travel, max(front, rear) (mm)"))
+    styles = {"skyhook": ("-^", "tab:green", "skyhook sweep c_sh"),
+              "lqr_kernel": ("-o", "tab:purple", "LQR sweep q_a (kernel, this cycle)"),
+              "lqr_theory": ("--", "tab:purple", "LQR theory (speed histogram)")}
+    named = _PARETO_MARKERS
+    for ax, (col, label) in zip(axs[0], panels, strict=True):
+        front = t[t["family"] == "fuzzy_front"]
+        if len(front):
+            ax.scatter(front[col], front["ride_index_m_s2"], s=14, c="0.35", alpha=0.8,
+                       label="fuzzy Pareto front")
+        for fam, (ls, colr, lab) in styles.items():
+            c = t[(t["family"] == fam) & np.isfinite(t[col].astype(float))]
+            if len(c):
+                ax.plot(c[col], c["ride_index_m_s2"], ls, color=colr, ms=4, lw=1.2, label=lab)
+        for fam in ("passive", "fuzzy"):
+            for _, row in t[t["family"] == fam].iterrows():
+                sym, colr, lab = named.get(str(row["name"]), ("P", "tab:brown", str(row["name"])))
+                ax.scatter([row[col]], [row["ride_index_m_s2"]], marker=sym,
+                           s=110 if sym == "*" else 55, c=colr, edgecolors="k", linewidths=0.5,
+                           zorder=5, label=lab)
+        if col.startswith("power"):
+            ax.set_xscale("symlog", linthresh=1.0)
+        ref = t.loc[t["family"] != "fuzzy_front", "ride_index_m_s2"].astype(float)
+        if np.isfinite(ref).any():  # far-out front points are off scale, not the curves
+            ax.set_ylim(0.0, 1.25 * float(np.nanmax(ref)))
+        ax.set_xlabel(label, fontsize="small")
+        ax.set_ylabel("ride index RI (m/s²)")
+        ax.grid(alpha=0.3)
+    h = result.summary().get("headline")
+    if h is not None and h.get("gap_pct") is not None:
+        axs[0, 0].set_title(f"{h['controller']}: {h['gap_pct']:+.1f} % RI above the LQR curve "
+                            "(kernel) at its mean mechanical power", fontsize="x-small")
+    axs[0, 0].legend(fontsize="x-small", loc="best")
+    fig.suptitle(f"Linear yardstick on {result.cycle} ({result.duration_s:.0f} s)",
+                 fontsize="small")
+    return fig
+
+
 # --------------------------------------------------------------------------------------------
 # Cross-cycle robustness (Figure 17)
 # --------------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ from ..errors import EvrideError
 _COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "calibrate", "reproduce",
              "report", "sweep", "lifetime", "config")
 _COMMANDS += ("sensitivity",)  # evride sensitivity (issue 15)
+_COMMANDS += ("yardstick",)  # evride yardstick (issue 9 item 2)
 
 
 class _Parser(argparse.ArgumentParser):

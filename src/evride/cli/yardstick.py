@@ -1,0 +1,270 @@
+"""``evride yardstick``: fuzzy vs skyhook vs LQR on the same axes and the gap to LQR."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from ._common import (
+    add_config_option,
+    add_cycle_option,
+    add_output_options,
+    add_quiet_option,
+    add_ride_options,
+    load_cycles,
+    nonnegative_int,
+    params_from_args,
+    positive_float,
+    print_envelope,
+)
+
+#: the --from folder's run_args.json keys that define the parameters (newer pareto folders)
+_PARAM_KEYS = ("config", "road_class", "stop_handling", "dt")
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the ``yardstick`` sub-command."""
+    p = sub.add_parser(
+        "yardstick", help="fuzzy vs skyhook vs LQR on the same axes; the fuzzy gap to LQR",
+        description="On one cycle and road: RI against mean actuator power (net mechanical, "
+                    "and net electric) and against max travel for fuzzy gene vectors (a "
+                    "Pareto folder's front, Eq. 16 optimum and knee with --from, a GA result "
+                    "with --genes, and the non-optimised genes), a skyhook sweep over c_sh "
+                    "(one kernel batch), the LQR over a sweep of its acceleration weight (one "
+                    "kernel batch on the cycle) and the exact frequency-domain LQR curve over "
+                    "the cycle's time-weighted speed histogram. Reports the %% RI above the "
+                    "LQR curve at the fuzzy controller's mean mechanical power. Writes "
+                    "yardstick.csv, yardstick.json and yardstick.png into --out.")
+    add_cycle_option(p, many=False, what=" (required unless --from DIR)")
+    p.add_argument("--from", dest="from_dir", metavar="DIR", type=Path, default=None,
+                   help="an 'evride pareto --out' folder: its cycle, road seed and duration, "
+                        "front, Eq. 16 optimum and knee (re-simulated here)")
+    p.add_argument("--genes", metavar="RESULT", type=Path, default=None,
+                   help="an 'evride optimize' result (folder or its result.json): its best "
+                        "genes are compared (and are the headline unless --from has eq16)")
+    p.add_argument("--duration", type=positive_float, default=None, metavar="S",
+                   help="use only the first S seconds of the cycle")
+    p.add_argument("--seed", type=nonnegative_int, default=None, metavar="N",
+                   help="road seed (default 1, or the --from folder's)")
+    p.add_argument("--skyhook", nargs=3, type=float, default=None,
+                   metavar=("C_MIN", "C_MAX", "N"),
+                   help="skyhook sweep: N values geometric from C_MIN to C_MAX N·s/m "
+                        "(default 200 8000 12)")
+    p.add_argument("--lqr-weights", nargs=3, type=float, default=None,
+                   metavar=("QA_MIN", "QA_MAX", "N"),
+                   help="LQR acceleration weights q_a: N values geometric (default 1e-3 1e3 "
+                        "13; q_δ, q_u from [control])")
+    p.add_argument("--no-theory", action="store_true",
+                   help="skip the frequency-domain LQR curve")
+    p.add_argument("--check-speed", type=positive_float, default=None, metavar="V",
+                   help="constant speed (m/s) of the kernel-vs-theory LQR agreement check "
+                        "(default: the cycle's mean moving speed, 0.5 m/s bins)")
+    add_quiet_option(p)
+    add_ride_options(p)
+    add_config_option(p)
+    add_output_options(p)
+    p.set_defaults(func=run)
+
+
+def _sweep(name: str, vals: list[float] | None, default: tuple[float, ...]) -> Any:
+    import numpy as np
+
+    from ..errors import ParameterError
+
+    if vals is None:
+        return np.asarray(default)
+    lo, hi, n = vals
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi) or n != int(n) or n < 2:
+        raise ParameterError(f"{name} {vals}: need 0 < MIN < MAX and an integer N >= 2")
+    return np.geomspace(lo, hi, int(n))
+
+
+def _read_json(path: Path, what: str) -> dict[str, Any]:
+    from ..errors import DataError, ParameterError
+
+    if not path.is_file():
+        raise ParameterError(f"{what} {str(path)!r}: no such file")
+    try:
+        obj = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise DataError(f"{what} {str(path)!r} is not readable JSON: "
+                        f"{str(exc).splitlines()[0]}") from None
+    if not isinstance(obj, dict):
+        raise DataError(f"{what} {str(path)!r} is not a JSON object")
+    return obj
+
+
+def _load_pareto(d: Path) -> dict[str, Any]:
+    """Cycle, seed, duration, genes of a pareto folder (and its run_args, if any)."""
+    import numpy as np
+    import pandas as pd
+
+    from ..errors import DataError, ParameterError
+
+    if not d.is_dir():
+        raise ParameterError(f"--from {str(d)!r}: no such folder")
+    obj = _read_json(d / "pareto.json", "--from: pareto result")
+    if obj.get("format") != "evride-pareto-result":
+        raise DataError(f"--from {str(d)!r}: pareto.json is not an 'evride pareto' result")
+    try:
+        s = obj["settings"]
+        out: dict[str, Any] = {"cycle": str(s["cycle"]), "seed": int(s["road_seed"]),
+                               "duration_s": float(obj.get("duration_s") or math.nan),
+                               "fingerprint": s.get("evaluator_fingerprint"),
+                               "stored_non_op_ri": obj.get("reference_metrics", {}).get(
+                                   "ride_index_m_s2"),
+                               "genes": {"non_op": np.asarray(s["default_genes"], dtype=float)}}
+        for name in ("eq16", "knee"):
+            mk = obj.get("markers", {}).get(name)
+            if mk is not None and mk.get("genes") is not None:
+                out["genes"][name] = np.asarray(mk["genes"], dtype=float)
+        front = pd.read_csv(d / "front.csv")
+        cols = [c for c in front.columns if c.startswith("gene_")]
+        cols.sort(key=lambda c: int(c.split("_")[1]))
+        out["front"] = front[cols].to_numpy(dtype=float)
+    except FileNotFoundError:
+        raise ParameterError(f"--from {str(d)!r}: front.csv is missing") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DataError(f"--from {str(d)!r}: unexpected pareto result ({exc})") from None
+    ra = d / "run_args.json"
+    out["run_args"] = _read_json(ra, "--from: run_args").get("args", {}) if ra.is_file() else {}
+    return out
+
+
+def _load_genes(path: Path) -> Any:
+    from ..errors import ParameterError
+    from ..optimize import OptimizationResult
+
+    folder = path.parent if path.suffix == ".json" else path
+    if not folder.is_dir():
+        raise ParameterError(f"--genes {str(path)!r}: no such folder or result.json")
+    return OptimizationResult.load(folder)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``evride yardstick``."""
+    from ._common import check_out_dir
+
+    check_out_dir(args.out)  # a bad --out fails before any work
+    import numpy as np
+
+    from ..errors import ParameterError
+    from ..optimize import StudyEvaluator
+    from ..yardstick import (
+        DEFAULT_LQR_WEIGHTS,
+        DEFAULT_SKYHOOK_C,
+        constant_speed_check,
+        run_yardstick,
+        speed_histogram,
+        write_yardstick_outputs,
+    )
+
+    sky = _sweep("--skyhook", args.skyhook, DEFAULT_SKYHOOK_C)
+    qa = _sweep("--lqr-weights", args.lqr_weights, DEFAULT_LQR_WEIGHTS)
+    par = None
+    if args.from_dir is not None:
+        par = _load_pareto(args.from_dir)
+        if args.cycle and args.cycle[0].lower() != par["cycle"].lower():
+            raise ParameterError(f"--cycle {args.cycle[0]} contradicts --from "
+                                 f"{str(args.from_dir)!r} (cycle {par['cycle']})")
+        if args.seed is not None and args.seed != par["seed"]:
+            raise ParameterError(f"--seed {args.seed} contradicts --from "
+                                 f"{str(args.from_dir)!r} (road seed {par['seed']})")
+        args.cycle = [par["cycle"]]
+        args.seed = par["seed"]
+        for k in _PARAM_KEYS:  # a newer pareto folder records them
+            if getattr(args, k, None) is None and par["run_args"].get(k) is not None:
+                setattr(args, k, Path(par["run_args"][k]) if k == "config"
+                        else par["run_args"][k])
+    elif not args.cycle:
+        raise ParameterError("give --cycle CYCLE or --from PARETO_DIR")
+    if args.seed is None:
+        args.seed = 1
+    genes_res = _load_genes(args.genes) if args.genes is not None else None
+    params = params_from_args(args)
+    (cycle,) = load_cycles(args)
+    if par is not None and args.duration is None and math.isfinite(par["duration_s"]):
+        full = float(cycle.time_s[-1] - cycle.time_s[0])
+        if par["duration_s"] < full - 1e-9:
+            cycle = cycle.head(par["duration_s"])
+    evaluator = StudyEvaluator(cycle, params, seed=args.seed)
+    named: dict[str, Any] = {"non_op": evaluator.default_genes()}
+    front = None
+    extra: dict[str, Any] = {"from": None if par is None else str(args.from_dir),
+                             "genes_source": None if args.genes is None else str(args.genes)}
+    if par is not None:
+        named.update({k: v for k, v in par["genes"].items() if k != "non_op"})
+        front = par["front"]
+        same = par["fingerprint"] == evaluator.fingerprint()
+        extra["same_model_as_pareto_run"] = same
+        extra["stored_non_op_ride_index_m_s2"] = par["stored_non_op_ri"]
+        if not same and not (args.quiet or args.json):
+            print("evride yardstick: note: the pareto folder was made with another model "
+                  "version or parameters; its genes are re-simulated here", file=sys.stderr)
+    if genes_res is not None:
+        if genes_res.settings.get("evaluator_fingerprint") not in (None,
+                                                                   evaluator.fingerprint()):
+            extra["genes_same_model"] = False
+        named["genes"] = genes_res.best_genes
+    headline = "genes" if genes_res is not None and "eq16" not in named else None
+    result = run_yardstick(evaluator, params, fuzzy=named, front_genes=front, skyhook_c=sky,
+                           lqr_weights=qa, theory=not args.no_theory, headline=headline)
+    if args.check_speed is not None:
+        v_check = float(args.check_speed)
+    else:
+        vs, sh = speed_histogram(params, cycle)
+        v_check = float(np.round(np.sum(vs * sh) / np.sum(sh) * 2) / 2)
+    check = constant_speed_check(params, v_check, [0.1, 1.0, 10.0], seed=args.seed)
+    non_op_ri = float(result.curve("fuzzy").set_index("name").at["non_op", "ride_index_m_s2"])
+    extra["non_op_ride_index_m_s2"] = non_op_ri
+    extra["constant_speed_check"] = check
+    files: list[str] = []
+    if args.out is not None:
+        files = write_yardstick_outputs(result, args.out, extra=extra)
+    s = result.summary()
+    if args.json:
+        results = [{"cycle": cycle.name, "controller": name,
+                    "metrics": {"ride_index_m_s2": g["ride_index_m_s2"]}, "yardstick": g}
+                   for name, g in result.gaps.items()]
+        print_envelope("yardstick", cycles=[cycle.name], controllers=list(result.gaps),
+                       seed=args.seed, params=params, results=results,
+                       details={"headline": s["headline"], "power_definitions":
+                                s["power_definitions"], **extra,
+                                "out": None if args.out is None else str(args.out)})
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(soft_wrap=True)
+    t = Table(title=f"{cycle.name}: % RI above the LQR curve at the same mean power")
+    for col in ("controller", "RI (m/s²)", "P_mech (W)", "P_el (W)", "max travel (mm)",
+                "gap LQR kernel, P_mech", "gap LQR theory, P_mech", "gap LQR kernel, P_el"):
+        t.add_column(col, justify="left" if col == "controller" else "right")
+    for name, g in result.gaps.items():
+        t.add_row(name, *[_f(g[k], 4 if k == "ride_index_m_s2" else 2) for k in (
+            "ride_index_m_s2", "power_mech_W", "power_electric_W", "max_travel_mm")],
+            *[_f(g[k], 1, "%") for k in ("gap_pct_lqr_kernel_power_mech_W",
+                                         "gap_pct_lqr_theory_power_mech_W",
+                                         "gap_pct_lqr_kernel_power_electric_W")])
+    console.print(t)
+    h = s["headline"]
+    if h is not None:
+        console.print(f"headline: {h['controller']} sits {_f(h['gap_pct'], 1, ' %')} RI above "
+                      "the LQR curve (kernel, this cycle) at its mean net mechanical power")
+    d = ", ".join(f"{w:g}: {100 * r:+.2f} %" for w, r in zip(check["weight_accel"],
+                                                           check["ri_rel_diff"], strict=True))
+    console.print(f"constant {check['speed_m_per_s']:g} m/s, {check['duration_s']:g} s: LQR "
+                  f"kernel vs theory RI (q_a: diff) {d}")
+    if args.out is not None:
+        console.print(f"written: {args.out} ({', '.join(files)})")
+    return 0
+
+
+def _f(v: Any, nd: int, unit: str = "") -> str:
+    if v is None or not math.isfinite(float(v)):
+        return "-"
+    return f"{float(v):+.{nd}f}{unit}" if unit else f"{float(v):.{nd}f}"

@@ -1,0 +1,418 @@
+"""The linear yardstick (issue 9 item 2): fuzzy, skyhook and LQR on the same axes.
+
+``evride yardstick`` (docs/lqr.md, "The yardstick command").
+
+On one cycle and road (one :class:`~evride.optimize.StudyEvaluator`) this module puts
+
+* fuzzy gene vectors: a Pareto front (``evride pareto`` folder), the Eq. 16 optimum, the knee
+  and the non-optimised genes, all re-simulated in **one** kernel batch;
+* a skyhook sweep over c_sh (default 12 values, 200 … 8000 N·s/m, geometric): one batch;
+* the LQR over a sweep of its acceleration weight q_a (q_δ and q_u fixed from
+  ``params.control``; since only the ratios q_δ/q_a and q_u/q_a shape the gain this is the
+  sweep of the travel *and* force weights relative to comfort), twice:
+
+  - ``lqr_kernel``: one batched kernel run over the weights on the actual cycle (force, slew
+    and power limits, lift-off, stops: everything the kernel models);
+  - ``lqr_theory``: the exact frequency-domain closed loop
+    (:func:`evride.suspension.theory.lqr_tradeoff_curve`) averaged over the cycle's
+    **time-weighted speed histogram**, the rule of
+    :func:`evride.control.fuzzy.fuzzy_input_scales`: speed sampled at 10 Hz, bins of
+    :data:`evride.control.fuzzy.SPEED_BIN_M_PER_S`, each bin at its centre, stopped time
+    (below ``road.stop_speed_threshold_m_per_s``) with zero variance and zero power. Every
+    variance (RI², travel²) and the mean power are time averages, as the kernel's metrics are
+    over the whole run.
+
+and the gap of each fuzzy controller to the LQR curve (:func:`gap_percent`).
+
+Power definitions
+-----------------
+``power_mech_W``: mean **net mechanical** actuator power Σ_i F_i·δ̇_i over the run
+(``actuator_energy_mech_J`` / duration; + delivered by the actuators, − absorbed), the
+theory's ``power_mech_W``. ``power_electric_W``: mean **net electric** power drawn from the
+bus (``actuator_energy_electric_J`` / duration, regeneration credited), kernel only. The
+headline gap is in mechanical power against the kernel LQR curve (same cycle, road, limits
+and metrics as the fuzzy runs); the gaps against the theory curve (mechanical) and the kernel
+curve in electric power are reported beside it.
+
+Gap
+---
+RI_LQR(P) = the lower envelope of the LQR curve in power: points sorted by power, the
+cumulative minimum of RI, linear interpolation between its vertices; i.e. the best RI the LQR
+curve reaches with a mean power ≤ P (for the usual curve, RI falling as power rises, that is
+plain interpolation). gap = 100 · (RI_fuzzy / RI_LQR(P_fuzzy) − 1) %; None when P_fuzzy is
+below the curve's smallest power (the LQR was not asked for so little power: widen the
+weights).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import ParameterError
+
+__all__ = [
+    "DEFAULT_LQR_WEIGHTS",
+    "DEFAULT_SKYHOOK_C",
+    "POWER_DEFINITIONS",
+    "YardstickResult",
+    "constant_speed_check",
+    "gap_percent",
+    "lqr_ri_at_power",
+    "lqr_theory_on_cycle",
+    "run_yardstick",
+    "speed_histogram",
+]
+
+#: Default skyhook sweep: 12 values 200 … 8000 N·s/m, geometric.
+DEFAULT_SKYHOOK_C = tuple(float(c) for c in np.geomspace(200.0, 8000.0, 12))
+#: Default LQR acceleration weights q_a (1/(m/s²)²), q_δ and q_u from ``params.control``.
+DEFAULT_LQR_WEIGHTS = tuple(float(w) for w in np.geomspace(1e-3, 1e3, 13))
+#: What the two power columns are.
+POWER_DEFINITIONS = {
+    "power_mech_W": "mean net mechanical actuator power sum_i F_i*d(delta_i)/dt over the run "
+                    "(actuator_energy_mech_J / duration; + delivered, - absorbed); the theory's "
+                    "E[sum F*delta_dot]",
+    "power_electric_W": "mean net electric actuator power drawn from the bus over the run "
+                        "(actuator_energy_electric_J / duration, regeneration credited); "
+                        "kernel only",
+}
+#: The headline gap: (curve, power column).
+HEADLINE = ("lqr_kernel", "power_mech_W")
+_GAP_REFS = (("lqr_kernel", "power_mech_W"), ("lqr_theory", "power_mech_W"),
+             ("lqr_kernel", "power_electric_W"))
+
+
+# --------------------------------------------------------------------------------------------
+# gap
+# --------------------------------------------------------------------------------------------
+def _curve_arrays(power: Any, ri: Any) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(power, dtype=float).reshape(-1)
+    r = np.asarray(ri, dtype=float).reshape(-1)
+    if p.shape != r.shape:
+        raise ParameterError(f"curve power ({p.size}) and RI ({r.size}) differ in length")
+    ok = np.isfinite(p) & np.isfinite(r)
+    if not ok.any():
+        raise ParameterError("the LQR curve has no finite point")
+    return p[ok], r[ok]
+
+
+def lqr_ri_at_power(power: Any, ri: Any, p: float) -> float | None:
+    """RI of the LQR curve's lower envelope at mean power ``p`` (module notes); None below it."""
+    pw, r = _curve_arrays(power, ri)
+    p = float(p)
+    if not math.isfinite(p):
+        raise ParameterError(f"power {p!r} must be finite")
+    o = np.lexsort((r, pw))
+    pw, r = pw[o], r[o]
+    env = np.minimum.accumulate(r)
+    keep = np.ones(pw.size, dtype=bool)
+    keep[1:] = env[1:] < env[:-1]  # the vertices: where the envelope drops
+    pv, rv = pw[keep], env[keep]
+    if p < pv[0]:
+        return None
+    if p >= pv[-1]:
+        return float(rv[-1])
+    return float(np.interp(p, pv, rv))
+
+
+def gap_percent(ri_fuzzy: float, p_fuzzy: float, power: Any, ri: Any) -> float | None:
+    """100·(RI_fuzzy / RI_LQR(P_fuzzy) − 1): % RI above the LQR curve at the same power."""
+    ref = lqr_ri_at_power(power, ri, p_fuzzy)
+    rf = float(ri_fuzzy)
+    if ref is None or not math.isfinite(rf) or ref <= 0:
+        return None
+    return 100.0 * (rf / ref - 1.0)
+
+
+# --------------------------------------------------------------------------------------------
+# theory over the cycle
+# --------------------------------------------------------------------------------------------
+def speed_histogram(params: Any, cycle: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(bin speeds, time shares) of the moving part of ``cycle`` (rule of fuzzy_input_scales).
+
+    The shares sum to the moving fraction of the cycle (stopped time has variance 0).
+    """
+    from .control.fuzzy import SPEED_BIN_M_PER_S
+
+    t = np.asarray(cycle.time_s, dtype=float)
+    v = np.asarray(cycle.speed_m_per_s, dtype=float)
+    if t.ndim != 1 or t.shape != v.shape or t.size < 2:
+        raise ParameterError("cycle time_s and speed_m_per_s must be 1-D arrays of equal "
+                             "length >= 2")
+    grid = np.arange(t[0], t[-1], 0.1)
+    speeds = np.interp(grid, t, v)
+    thr = params.road.stop_speed_threshold_m_per_s
+    moving = speeds > thr
+    if not np.any(moving):
+        raise ParameterError("the cycle never moves: no LQR theory curve over it")
+    bins = np.floor(speeds[moving] / SPEED_BIN_M_PER_S)
+    centres, counts = np.unique(bins, return_counts=True)
+    vc = np.maximum((centres + 0.5) * SPEED_BIN_M_PER_S, thr)
+    return vc.astype(float), (counts / speeds.size).astype(float)
+
+
+def lqr_theory_on_cycle(params: Any, cycle: Any, weights: Sequence[float], *,
+                        points: int = 1025) -> dict[str, np.ndarray]:
+    """Time-weighted frequency-domain LQR curve over ``cycle`` (module notes).
+
+    Returns ``weight_accel``, ``ride_index_m_s2`` (sqrt of the time-averaged RI²),
+    ``travel_rms_mm``, ``force_rms_N`` (sqrt of time-averaged squares), ``power_mech_W``
+    (time-averaged) and ``n_speed_bins``.
+    """
+    from .suspension import theory
+
+    w = np.asarray(weights, dtype=float)
+    speeds, shares = speed_histogram(params, cycle)
+    ri2 = np.zeros(w.size)
+    tr2 = np.zeros(w.size)
+    f2 = np.zeros(w.size)
+    pw = np.zeros(w.size)
+    for v, s in zip(speeds, shares, strict=True):
+        c = theory.lqr_tradeoff_curve(params, float(v), w, points=points)
+        ri2 += s * c.ride_index_m_s2 ** 2
+        tr2 += s * c.travel_rms_m ** 2
+        f2 += s * c.force_rms_N ** 2
+        pw += s * c.power_mech_W
+    return {"weight_accel": w.copy(), "ride_index_m_s2": np.sqrt(ri2),
+            "travel_rms_mm": 1e3 * np.sqrt(tr2), "force_rms_N": np.sqrt(f2),
+            "power_mech_W": pw, "n_speed_bins": np.full(w.size, speeds.size)}
+
+
+def constant_speed_check(params: Any, speed_m_per_s: float, weights: Sequence[float], *,
+                         duration_s: float = 200.0, seed: int = 1,
+                         points: int = 2049) -> dict[str, Any]:
+    """Kernel LQR batch (one call) vs the theory curve on a constant-speed run.
+
+    The kernel's RI is over the whole run (including the start from equilibrium), on one
+    road realisation of ``params.road``; the theory is the expectation. Returns both curves
+    and the relative RI and power differences.
+    """
+    from .control import lqr_batch
+    from .cycles import DriveCycle
+    from .suspension import prepare_ride, run_ride_batch, theory
+
+    v = float(speed_m_per_s)
+    w = np.asarray(weights, dtype=float)
+    qd, qu = params.control.lqr_weight_travel, params.control.lqr_weight_force
+    cyc = DriveCycle(np.array([0.0, float(duration_s)]), np.array([v, v]),
+                     name=f"constant {v:g} m/s")
+    setup = prepare_ride(cyc, params, seed=seed)
+    m = run_ride_batch(setup, lqr_batch(params, weights=[(q, qd, qu) for q in w]))
+    T = setup.n_steps * setup.dt_s
+    th = theory.lqr_tradeoff_curve(params, v, w, points=points)
+    ri_k = np.asarray(m.ride_index_m_s2, dtype=float)
+    p_k = np.asarray(m.actuator_energy_mech_J, dtype=float) / T
+    return {"speed_m_per_s": v, "duration_s": float(duration_s), "seed": int(seed),
+            "weight_accel": w.tolist(),
+            "ri_kernel": ri_k.tolist(), "ri_theory": th.ride_index_m_s2.tolist(),
+            "ri_rel_diff": (ri_k / th.ride_index_m_s2 - 1.0).tolist(),
+            "power_mech_kernel_W": p_k.tolist(), "power_mech_theory_W": th.power_mech_W.tolist(),
+            "force_limit_fraction": np.asarray(m.force_limit_fraction, dtype=float).tolist()}
+
+
+# --------------------------------------------------------------------------------------------
+# the yardstick
+# --------------------------------------------------------------------------------------------
+@dataclass
+class YardstickResult:
+    """Everything :func:`run_yardstick` computed.
+
+    ``table``: one row per point (``family``: fuzzy_front, fuzzy (named), skyhook,
+    lqr_kernel, lqr_theory, passive; ``name``; ``parameter``/``value``: c_sh or q_a;
+    ``ride_index_m_s2``, ``power_mech_W``, ``power_electric_W``, ``max_travel_mm``,
+    ``travel_rms_mm`` (theory only), ``force_limit_fraction``, ``airborne_fraction`` and
+    the gap columns ``gap_pct_<curve>_<power>`` on fuzzy rows). ``gaps``: name → gaps
+    (dict) of the named fuzzy controllers; ``headline``: the name whose gap is the headline.
+    """
+
+    cycle: str
+    duration_s: float
+    table: pd.DataFrame
+    gaps: dict[str, dict[str, Any]]
+    headline: str | None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def curve(self, family: str) -> pd.DataFrame:
+        """Rows of one family."""
+        return self.table[self.table["family"] == family]
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready dict (the table as records)."""
+        h = self.gaps.get(self.headline) if self.headline else None
+        return {"format": "evride-yardstick", "version": 1, "cycle": self.cycle,
+                "duration_s": self.duration_s, "power_definitions": POWER_DEFINITIONS,
+                "headline": None if h is None else {
+                    "controller": self.headline, "curve": HEADLINE[0], "power": HEADLINE[1],
+                    "gap_pct": h[f"gap_pct_{HEADLINE[0]}_{HEADLINE[1]}"]},
+                "gaps": self.gaps, **self.info,
+                "points": self.table.replace({np.nan: None}).to_dict(orient="records")}
+
+
+def _kernel_rows(metrics: Mapping[str, Any], duration_s: float, family: str,
+                 names: Sequence[str], parameter: str, values: Sequence[float]) -> pd.DataFrame:
+    m = {k: np.asarray(v) for k, v in metrics.items()}
+    n = len(names)
+    tr = np.maximum(np.asarray(m["max_travel_front_mm"], dtype=float),
+                    np.asarray(m["max_travel_rear_mm"], dtype=float))
+    return pd.DataFrame({
+        "family": [family] * n, "name": list(names), "parameter": [parameter] * n,
+        "value": np.asarray(values, dtype=float),
+        "ride_index_m_s2": np.asarray(m["ride_index_m_s2"], dtype=float),
+        "power_mech_W": np.asarray(m["actuator_energy_mech_J"], dtype=float) / duration_s,
+        "power_electric_W": np.asarray(m["actuator_energy_electric_J"], dtype=float)
+        / duration_s,
+        "max_travel_mm": tr, "travel_rms_mm": np.full(n, np.nan),
+        "force_limit_fraction": np.asarray(m["force_limit_fraction"], dtype=float),
+        "airborne_fraction": np.asarray(m["airborne_fraction"], dtype=float),
+        "diverged": np.asarray(m.get("diverged", np.zeros(n, bool)), dtype=bool),
+    })
+
+
+def _check_values(name: str, values: Any, *, positive: bool = True) -> np.ndarray:
+    try:
+        a = np.atleast_1d(np.asarray(values, dtype=float)).reshape(-1)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name}={values!r} must be numbers") from None
+    if a.size < 2 or not np.all(np.isfinite(a)) or (positive and np.any(a <= 0)):
+        raise ParameterError(f"{name}: at least 2 finite values > 0 needed, got {a.tolist()}")
+    return a
+
+
+def run_yardstick(evaluator: Any, params: Any, *,
+                  fuzzy: Mapping[str, Any] | None = None,
+                  front_genes: Any = None,
+                  skyhook_c: Sequence[float] = DEFAULT_SKYHOOK_C,
+                  lqr_weights: Sequence[float] = DEFAULT_LQR_WEIGHTS,
+                  theory: bool = True, theory_points: int = 1025,
+                  headline: str | None = None) -> YardstickResult:
+    """Fuzzy, skyhook and LQR on the evaluator's cycle and road (module notes).
+
+    Parameters
+    ----------
+    evaluator : StudyEvaluator
+    params : Parameters
+        Its parameters (``control.lqr_weight_travel`` / ``lqr_weight_force`` fixed).
+    fuzzy : mapping name → genes (15,), optional
+        Named fuzzy controllers (default: ``{"non_op": default genes}``); each gets gaps.
+    front_genes : array (n, 15), optional
+        A set of fuzzy gene vectors (the Pareto front), drawn as points.
+    skyhook_c, lqr_weights : sequences
+        The sweeps (c_sh in N·s/m; q_a).
+    theory : bool
+        Also the time-weighted frequency-domain curve.
+    headline : str, optional
+        The named fuzzy controller whose gap is the headline (default ``eq16`` if given,
+        else the last named one).
+    """
+    from .control import ControllerBatch, lqr_batch, make
+
+    sky = _check_values("skyhook c_sh", skyhook_c)
+    qa = _check_values("LQR weights", lqr_weights)
+    named = dict(fuzzy or {"non_op": evaluator.default_genes()})
+    if not named:
+        raise ParameterError("no fuzzy controller to compare")
+    G = [np.asarray(g, dtype=float).reshape(-1) for g in named.values()]
+    n_named = len(G)
+    if front_genes is not None:
+        F = np.atleast_2d(np.asarray(front_genes, dtype=float))
+        G.extend(F)
+    genes = np.vstack(G)
+    setup = evaluator.setup
+    T = float(setup.n_steps * setup.dt_s)
+    cyc = evaluator.cycle
+    frames = []
+    fm = evaluator.evaluate_genes(genes)  # one batch: named + front
+    fz = _kernel_rows(fm, T, "fuzzy", [*named, *[f"front_{i}" for i in range(len(G) - n_named)]],
+                      "", np.full(len(G), np.nan))
+    fz.loc[n_named:, "family"] = "fuzzy_front"
+    frames.append(fz)
+    frames.append(_kernel_rows(evaluator.evaluate(ControllerBatch.skyhook(sky)), T, "skyhook",
+                               [f"skyhook_{i}" for i in range(sky.size)], "c_sh_Ns_per_m", sky))
+    qd, qu = params.control.lqr_weight_travel, params.control.lqr_weight_force
+    frames.append(_kernel_rows(
+        evaluator.evaluate(lqr_batch(params, weights=[(q, qd, qu) for q in qa])), T,
+        "lqr_kernel", [f"lqr_{i}" for i in range(qa.size)], "q_a", qa))
+    frames.append(_kernel_rows(evaluator.evaluate(make("passive", params)), T, "passive",
+                               ["passive"], "", [np.nan]))
+    if theory:
+        th = lqr_theory_on_cycle(params, cyc, qa, points=theory_points)
+        n = qa.size
+        frames.append(pd.DataFrame({
+            "family": ["lqr_theory"] * n, "name": [f"lqr_theory_{i}" for i in range(n)],
+            "parameter": ["q_a"] * n, "value": qa, "ride_index_m_s2": th["ride_index_m_s2"],
+            "power_mech_W": th["power_mech_W"], "power_electric_W": np.full(n, np.nan),
+            "max_travel_mm": np.full(n, np.nan), "travel_rms_mm": th["travel_rms_mm"],
+            "force_limit_fraction": np.full(n, np.nan),
+            "airborne_fraction": np.full(n, np.nan), "diverged": np.zeros(n, dtype=bool)}))
+    table = pd.concat(frames, ignore_index=True)
+    # gaps of every fuzzy row against the reference curves
+    for curve, pcol in _GAP_REFS:
+        col = f"gap_pct_{curve}_{pcol}"
+        table[col] = np.nan
+        ref = table[table["family"] == curve]
+        if ref.empty or not np.isfinite(ref[pcol]).any():
+            continue
+        for i in table.index[table["family"].isin(("fuzzy", "fuzzy_front"))]:
+            g = gap_percent(table.at[i, "ride_index_m_s2"], table.at[i, pcol], ref[pcol],
+                            ref["ride_index_m_s2"])
+            table.at[i, col] = np.nan if g is None else g
+    gaps: dict[str, dict[str, Any]] = {}
+    gap_cols = [c for c in table.columns if c.startswith("gap_pct_")]
+    for _, row in table[table["family"] == "fuzzy"].iterrows():
+        d = {k: _num(row[k]) for k in ("ride_index_m_s2", "power_mech_W", "power_electric_W",
+                                       "max_travel_mm")}
+        for c in gap_cols:
+            d[c] = _num(row[c])
+            curve, pcol = next((cv, pc) for cv, pc in _GAP_REFS if c == f"gap_pct_{cv}_{pc}")
+            ref = table[table["family"] == curve]
+            d[c.replace("gap_pct_", "lqr_ri_at_power_")] = None if ref.empty else (
+                lqr_ri_at_power(ref[pcol], ref["ride_index_m_s2"], row[pcol])
+                if math.isfinite(row[pcol]) and np.isfinite(ref[pcol]).any() else None)
+        gaps[str(row["name"])] = d
+    if headline is None:
+        headline = "eq16" if "eq16" in named else list(named)[-1]
+    elif headline not in named:
+        raise ParameterError(f"headline {headline!r} is not one of {list(named)}")
+    info = {"skyhook_c_Ns_per_m": sky.tolist(), "lqr_weight_accel": qa.tolist(),
+            "lqr_weight_travel": float(qd), "lqr_weight_force": float(qu),
+            "lqr_sweep": "q_a swept with q_delta, q_u fixed (the gain depends on the ratios "
+                         "q_delta/q_a and q_u/q_a only)",
+            "theory_rule": "time-weighted speed histogram of the cycle (10 Hz samples, "
+                           "0.5 m/s bins at their centres, stopped time with zero variance "
+                           "and power), variances and mean power averaged"
+                           if theory else None,
+            "gap_rule": "gap = 100*(RI_fuzzy/RI_LQR(P_fuzzy) - 1); RI_LQR(P) = lower "
+                        "envelope of the LQR curve in power (cumulative minimum of RI over "
+                        "increasing power, linear between its vertices); null below the "
+                        "curve's smallest power",
+            "road_seed": getattr(evaluator, "seed", None)}
+    return YardstickResult(cycle=str(getattr(cyc, "name", "")), duration_s=T, table=table,
+                           gaps=gaps, headline=headline, info=info)
+
+
+def _num(v: Any) -> float | None:
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return f if math.isfinite(f) else None
+
+
+def write_yardstick_outputs(result: YardstickResult, out_dir: Any,
+                            extra: Mapping[str, Any] | None = None) -> list[str]:
+    """yardstick.csv, yardstick.json and yardstick.png into ``out_dir`` (staged folder)."""
+    from .io import atomic_write_json, atomic_write_text, staged_dir
+    from .plots import plot_yardstick, save_figure
+
+    with staged_dir(out_dir) as stage:
+        atomic_write_text(stage / "yardstick.csv",
+                          result.table.to_csv(index=False, float_format="%.10g"))
+        save_figure(plot_yardstick(result), stage / "yardstick.png")
+        atomic_write_json(stage / "yardstick.json", {**result.summary(), **(extra or {})})
+    return ["yardstick.csv", "yardstick.json", "yardstick.png"]
