@@ -92,6 +92,12 @@ def plausible_drive_metrics(stdout: str) -> str:
         m = json.loads(stdout)
     except ValueError:
         return "stdout is not JSON"
+    if isinstance(m, dict) and isinstance(m.get("results"), list):
+        # the one --json shape (docs/output.md): {"context": ..., "results": [{metrics}, ...]}
+        if not m["results"]:
+            return "no results in JSON"
+        return next((f"{r.get('cycle')}: {why}" for r in m["results"]
+                     if (why := plausible_drive_metrics(json.dumps(r.get("metrics"))))), "")
     if isinstance(m, dict) and m and all(isinstance(v, dict) for v in m.values()):
         # several cycles: {name: metrics}
         return next((f"{k}: {why}" for k, v in m.items()

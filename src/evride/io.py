@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "dumps_json",
-           "json_safe", "remove_stale_stages", "staged_dir"]
+           "json_safe", "remove_stale_stages", "safe_name", "staged_dir"]
 
 _STAGE_TAG = "evride-stage"
 # mkdtemp appends 8 characters of this alphabet (tempfile._RandomNameSequence)
@@ -40,6 +40,28 @@ _STAGE_RE = re.compile(
 # a run). The wall clock, as file times use; psutil's start time is derived from the boot
 # time in whole seconds and can lie up to a second early.
 _PROCESS_START = time.time()
+
+
+_HEAD_RE = re.compile(r"\[:([^\]]*)\]")
+_UNSAFE_RE = re.compile(r"[^A-Za-z0-9._+-]+")
+
+
+def safe_name(name: str) -> str:
+    """``name`` as a portable file-name part: no brackets, colons, spaces or separators.
+
+    A cycle head ``udds[:300s]`` becomes ``udds-head300s``; every other run of characters
+    outside ``A-Za-z0-9._+-`` becomes one ``-`` (leading/trailing ``-`` and dots dropped).
+
+    Examples
+    --------
+    >>> safe_name("udds[:300s]")
+    'udds-head300s'
+    >>> safe_name("my cycle: v2/b")
+    'my-cycle-v2-b'
+    """
+    text = _HEAD_RE.sub(lambda m: f"-head{m.group(1)}", str(name))
+    text = _UNSAFE_RE.sub("-", text).strip("-.")
+    return text or "unnamed"
 
 
 def _host_tag() -> str:

@@ -841,3 +841,85 @@ def plot_cross_cycle(panels: Mapping[str, tuple[Sequence[str], Sequence[str], np
     fig.suptitle("Cross-cycle robustness: tuned on one cycle, run on another "
                  "(relative to the target cycle's own optimum; > 1 worse)", fontsize="small")
     return fig
+
+
+# --------------------------------------------------------------------------------------------
+# Engineer's figures (docs/figures.md): transmissibility, weighted PSD, bump and pothole
+# --------------------------------------------------------------------------------------------
+_CTRL_COLORS = {"passive": "0.45", "skyhook": "tab:green", "fuzzy": "tab:blue", "lqr": "tab:purple",
+                "op": "tab:red"}
+
+
+def plot_transmissibility(curves: Mapping[str, Mapping[str, Any]],
+                          points: Mapping[str, Any] | None = None) -> Figure:
+    """Body acceleration, travel and dynamic tyre load over road displacement, log-log.
+
+    ``curves``: controller -> :func:`evride.manoeuvres.transmissibility`; ``points``:
+    controller -> list of :func:`evride.manoeuvres.time_domain_gain` (markers).
+    """
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12.0, 4.0), layout="constrained")
+    axs = fig.subplots(1, 3)
+    spec = (("a_body_z", "body acceleration / road (1/s²)"),
+            ("travel_FL", "suspension travel FL / road (-)"),
+            ("tyre_load_FL", "dynamic tyre load FL / road (N/m)"))
+    for ax, (key, ylabel) in zip(axs, spec, strict=True):
+        for ctrl, c in curves.items():
+            ax.loglog(c["f_Hz"], c[key], color=_CTRL_COLORS.get(ctrl), label=f"{ctrl} (theory)")
+        for ctrl, pts in (points or {}).items():
+            ax.loglog([p["f_Hz"] for p in pts], [p[key] for p in pts], "o",
+                      color=_CTRL_COLORS.get(ctrl), label=f"{ctrl} (time domain)")
+        ax.set_xlim(0.5, 30.0)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.3)
+    axs[0].legend(fontsize=7)
+    fig.suptitle("Transmissibility, heave road input (all four wheels in phase)")
+    return fig
+
+
+def plot_psd(psd: Mapping[str, Mapping[str, Any]], *, title: str = "") -> Figure:
+    """Welch PSD of the weighted heave, pitch and roll accelerations per controller."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12.0, 4.0), layout="constrained")
+    axs = fig.subplots(1, 3)
+    spec = (("aw_body_z_m_s2", "Wk heave ((m/s²)²/Hz)"), ("aw_pitch_rad_s2",
+            "We pitch ((rad/s²)²/Hz)"), ("aw_roll_rad_s2", "We roll ((rad/s²)²/Hz)"))
+    for ax, (key, ylabel) in zip(axs, spec, strict=True):
+        for ctrl, d in psd.items():
+            f, p = d[key]
+            sel = f > 0
+            ax.loglog(f[sel], np.maximum(p[sel], 1e-30), color=_CTRL_COLORS.get(ctrl),
+                      label=ctrl)
+        ax.set_xlim(0.5, 30.0)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.3)
+    axs[0].legend(fontsize=7)
+    fig.suptitle(title or "weighted body acceleration PSD (Welch)")
+    return fig
+
+
+def plot_manoeuvre(runs: Mapping[str, Mapping[str, Any]], event: Any) -> Figure:
+    """Body acceleration, FL travel, FL tyre load and FL actuator force per controller."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11.0, 8.0), layout="constrained")
+    axs = fig.subplots(4, 1, sharex=True)
+    spec = (("a_body_z_m_s2", "body acceleration (m/s²)", 1.0),
+            ("travel_FL_m", "travel FL (mm)", 1e3), ("tyre_load_FL_N", "tyre load FL (kN)", 1e-3),
+            ("force_FL_N", "actuator force FL (kN)", 1e-3))
+    for ax, (key, ylabel, scale) in zip(axs, spec, strict=True):
+        for ctrl, r in runs.items():
+            ax.plot(r["time_s"], scale * np.asarray(r[key]), color=_CTRL_COLORS.get(ctrl),
+                    lw=0.9, label=ctrl)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axs[0].legend(fontsize=7, ncol=4)
+    axs[-1].set_xlabel("time (s)")
+    kind = "pothole" if event.height_m < 0 else "bump"
+    fig.suptitle(f"{kind}: half-sine {event.height_m * 1e3:+.0f} mm × {event.length_m:g} m at "
+                 f"{event.speed_kmh:g} km/h, {event.tracks} track(s)")
+    return fig

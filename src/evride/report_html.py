@@ -117,13 +117,16 @@ def _read_json(path: Path) -> Any:
 
 
 def _simulate_runs(folder: Path) -> list[tuple[str, Path, Path]]:
-    """(run name, summary JSON, ride CSV) of every ``evride simulate --out`` run in ``folder``."""
+    """(run name, summary JSON, ride table) of every ``evride simulate --out`` run in ``folder``
+    (the ride time series as ``_ride.parquet``, the default, or ``_ride.csv``)."""
     runs = []
     for js in sorted(folder.glob("*_summary.json")):
         stem = js.name[: -len("_summary.json")]
-        ride = folder / f"{stem}_ride.csv"
-        if ride.is_file():
-            runs.append((stem, js, ride))
+        for ext in (".parquet", ".csv"):
+            ride = folder / f"{stem}_ride{ext}"
+            if ride.is_file():
+                runs.append((stem, js, ride))
+                break
     return runs
 
 
@@ -278,6 +281,17 @@ def _frame_table(df: Any, *, max_rows: int = _MAX_TABLE_ROWS) -> str:
 
 def _kv_table(mapping: Mapping[str, Any], header: Sequence[str] = ("key", "value")) -> str:
     return html_table(header, [(k, v) for k, v in mapping.items()])
+
+
+def _metrics_table(mapping: Mapping[str, Any]) -> str:
+    """Metric key, its label and unit (:mod:`evride.metrics`) and the value."""
+    from . import metrics as _m
+
+    rows = []
+    for k, v in mapping.items():
+        m = _m.REGISTRY.get(k)
+        rows.append((k, "" if m is None else m.label, "" if m is None else m.unit, v))
+    return html_table(("metric", "label", "unit", "value"), rows)
 
 
 def generic_html(obj: Any, *, depth: int = 0) -> str:
@@ -760,7 +774,7 @@ def _simulate_figures(folder: Path, fig_dir: Path) -> list[Path]:
     fig_dir.mkdir(parents=True, exist_ok=True)
     for stem, _, ride in _simulate_runs(folder):
         try:
-            df = pd.read_csv(ride)
+            df = pd.read_parquet(ride) if ride.suffix == ".parquet" else pd.read_csv(ride)
         except (OSError, ValueError) as exc:
             raise DataError(f"cannot read {str(ride)!r}: {exc}") from None
         name = f"{_safe_name(stem)}_time_series.png"
@@ -784,7 +798,7 @@ def _simulate_html(folder: Path, fig_dir: Path) -> str:
         png = [(name, fig_dir / name)] if (fig_dir / name).is_file() else []
         sections += [
             (f"{stem}: run", _kv_table(run, ("setting", "value"))),
-            (f"{stem}: metrics", _kv_table(s["metrics"], ("metric", "value"))),
+            (f"{stem}: metrics", _metrics_table(s["metrics"])),
             (f"{stem}: time series", _figures_section(png)),
             (f"{stem}: parameters", _params_section(s.get("parameters", {}))),
         ]

@@ -160,39 +160,115 @@ class Result:
             written.append(target)
         return written
 
-    def plot(self, signals: str | list[str], ax: Any = None) -> Any:
-        """Plot named signals against time (ride or energy series, whichever has the name).
+    def __repr__(self) -> str:
+        n = len(self.ride.get("time_s", ()))
+        ri = self.metrics.get("ride_index_m_s2")
+        q = self.metrics.get("q_loss_pct")
+        return (f"Result(cycle={self.cycle_name!r}, controller={self.controller!r}, "
+                f"seed={self.seed}, ride_samples={n}, RI={_num(ri)} m/s², "
+                f"Q_loss={_num(q)} %, diverged={bool(self.metrics.get('diverged', False))})")
+
+    def summary(self, keys: Any = None) -> Any:
+        """The metrics as a table: a :class:`pandas.DataFrame` of key, label, unit, value.
 
         Parameters
         ----------
-        signals : str or list of str
-            Signal names, e.g. ``"a_body_z_m_s2"`` or ``["soc"]``.
+        keys : iterable of str, optional
+            The metrics to show (default all), labels and units from :mod:`evride.metrics`.
+        """
+        import pandas as pd
+
+        from . import metrics as _m
+
+        ks = list(self.metrics) if keys is None else [k for k in keys if k in self.metrics]
+        rows = []
+        for k in ks:
+            m = _m.REGISTRY.get(k)
+            rows.append({"key": k, "label": k if m is None else m.label,
+                         "unit": "" if m is None else m.unit, "value": self.metrics[k]})
+        return pd.DataFrame(rows, columns=["key", "label", "unit", "value"]).set_index("key")
+
+    def plot(self, signals: str | list[str] | None = None, ax: Any = None) -> Any:
+        """Plot named signals against time, one axis per unit.
+
+        Parameters
+        ----------
+        signals : str or list of str, optional
+            Signal names of the ride or energy series, e.g. ``"a_body_z_m_s2"`` or
+            ``["soc"]``; default body acceleration, FL travel, FL force and SOC. The unit
+            is read from the name's suffix (``_m_s2`` m/s², ``_m`` m, ``_N`` N, ``_W`` W, ...).
         ax : matplotlib.axes.Axes, optional
-            Axes to draw on; a new figure is made otherwise.
+            Axes to draw on when the signals share one unit; a new figure is made otherwise.
 
         Returns
         -------
-        matplotlib.axes.Axes
+        matplotlib.axes.Axes or numpy.ndarray of Axes
+            The one axis (one unit) or the axes, one per unit, top to bottom.
         """
-        import matplotlib.pyplot as plt
-
-        names = [signals] if isinstance(signals, str) else list(signals)
+        names = (["a_body_z_m_s2", "travel_FL_m", "force_FL_N", "soc"] if signals is None
+                 else [signals] if isinstance(signals, str) else list(signals))
         if not names:
             raise ParameterError("plot: give at least one signal name")
-        if ax is None:
-            _, ax = plt.subplots()
+        series = []
         for name in names:
             if name in self.ride and name != "time_s":
-                t, y = self.ride["time_s"], self.ride[name]
+                series.append((name, self.ride["time_s"], self.ride[name]))
             elif name in self.energy and name != "time_s":
-                t, y = self.energy["time_s"], self.energy[name]
+                series.append((name, self.energy["time_s"], self.energy[name]))
             else:
                 avail = sorted((set(self.ride) | set(self.energy)) - {"time_s"})
                 raise ParameterError(f"plot: unknown signal {name!r}; available: {avail}")
-            ax.plot(t, y, label=name)
-        ax.set_xlabel("time (s)")
-        ax.legend()
-        return ax
+        groups: dict[str, list[Any]] = {}
+        for item in series:
+            groups.setdefault(signal_unit(item[0]), []).append(item)
+        if ax is not None and len(groups) > 1:
+            raise ParameterError(f"plot: the signals have {len(groups)} units "
+                                 f"({', '.join(groups)}); ax= takes one unit, leave it out "
+                                 "for one axis per unit")
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            fig, axs = plt.subplots(len(groups), 1, sharex=True, squeeze=False,
+                                    figsize=(9.0, 2.2 * len(groups) + 0.6),
+                                    layout="constrained")
+            axes = list(axs[:, 0])
+            fig.suptitle(f"{self.cycle_name}, {self.controller}, seed {self.seed}")
+        else:
+            axes = [ax]
+        for a, (unit, items) in zip(axes, groups.items(), strict=True):
+            for name, t, y in items:
+                a.plot(t, y, label=name, lw=0.8)
+            a.set_ylabel(unit)
+            a.legend(fontsize="small")
+            a.grid(alpha=0.3)
+        axes[-1].set_xlabel("time (s)")
+        return axes[0] if len(axes) == 1 else np.array(axes, dtype=object)
+
+
+_UNIT_SUFFIXES = (("_m_s2", "m/s²"), ("_rad_s2", "rad/s²"), ("_m_s", "m/s"),
+                  ("_rad_s", "rad/s"), ("_kmh", "km/h"), ("_m_per_s2", "m/s²"),
+                  ("_m_per_s", "m/s"), ("_rpm", "rpm"), ("_Nm", "N·m"), ("_N", "N"),
+                  ("_W", "W"), ("_A", "A"), ("_V", "V"), ("_rad", "rad"), ("_m", "m"),
+                  ("_s", "s"))
+
+
+def signal_unit(name: str) -> str:
+    """The unit of a time-series column from its name's suffix (``"-"`` when it has none).
+
+    >>> signal_unit("a_body_z_m_s2"), signal_unit("travel_FL_m"), signal_unit("soc")
+    ('m/s²', 'm', '-')
+    """
+    for suffix, unit in _UNIT_SUFFIXES:
+        if name.endswith(suffix):
+            return unit
+    return "-"
+
+
+def _num(v: Any) -> str:
+    try:
+        return f"{float(v):.4g}"
+    except (TypeError, ValueError):
+        return "n/a"
 
 
 class Simulation:

@@ -16,7 +16,7 @@ KEYS = ("distance_km", "duration_s", "max_speed_kmh", "battery_energy_out_kwh",
 
 def test_all_cycles_json_is_sane(capsys):
     assert main(["drive", "--cycle", "all", "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    data = {r["cycle"]: r["metrics"] for r in json.loads(capsys.readouterr().out)["results"]}
     assert list(data) == ["udds", "nedc", "wltc3b"]
     for name, m in data.items():
         assert set(KEYS) <= set(m), name
@@ -31,7 +31,7 @@ def test_all_cycles_json_is_sane(capsys):
 
 def test_single_cycle_json_and_soc0(capsys):
     assert main(["drive", "--cycle", "NEDC", "--soc0", "0.6", "--json"]) == 0
-    m = json.loads(capsys.readouterr().out)
+    m = json.loads(capsys.readouterr().out)["results"][0]["metrics"]
     assert m["soc_init"] == 0.6 and m["distance_km"] == pytest.approx(11.0132, abs=1e-4)
 
 
@@ -47,7 +47,7 @@ def test_out_folder(tmp_path, capsys):
     cfg.write_text("[vehicle]\naux_power_W = 300.0\n")
     assert main(["drive", "--cycle", "udds", "nedc", "--config", str(cfg), "--out", str(out),
                  "--json"]) == 0
-    metrics = json.loads(capsys.readouterr().out)
+    metrics = {r["cycle"]: r["metrics"] for r in json.loads(capsys.readouterr().out)["results"]}
     assert sorted(p.name for p in out.iterdir()) == [
         "nedc_summary.json", "nedc_timeseries.csv", "udds_summary.json", "udds_timeseries.csv"]
     summary = json.loads((out / "udds_summary.json").read_text())

@@ -65,7 +65,10 @@ def test_cli_optimize_writes_result_and_refuses_a_mismatched_resume(
     args = ["optimize", "--cycle", "udds", "--duration", "60", "--generations", "2",
             "--population", "4", "--seed", "2", "--out", str(out)]
     assert main([*args, "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    obj = json.loads(capsys.readouterr().out)
+    data = {**obj["context"]["details"],
+            "reference_terms": obj["results"][0]["objective_terms"],
+            "best_terms": obj["results"][1]["objective_terms"]}
     assert data["best_J"] <= data["reference_terms"]["J"]
     assert set(data["best_terms"]) == {"ride", "travel_front", "travel_rear", "soc", "qloss", "J"}
     assert (out / CHECKPOINT_NAME).is_file() and (out / "result.json").is_file()

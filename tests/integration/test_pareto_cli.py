@@ -75,7 +75,7 @@ def test_json_and_resume_of_finished_run(run_dir, capsys):
     rc = main(["pareto", "--cycle", "udds", "--duration", str(HEAD_S), "--population", "6",
                "--generations", "2", "--seed", str(SEED), "--resume", str(run_dir), "--json"])
     assert rc == 0
-    obj = json.loads(capsys.readouterr().out)
+    obj = json.loads(capsys.readouterr().out)["context"]["details"]
     s = json.loads((run_dir / "pareto.json").read_text())
     assert obj["hypervolume"] == [r["hypervolume"] for r in s["history"]]
     assert obj["front_size"] == s["front_size"] and obj["knee"]["genes"] == s["knee"]["genes"]

@@ -34,7 +34,7 @@ def test_files(run_dir):
 def test_resume_json(run_dir, capsys):
     capsys.readouterr()
     assert main([*ARGS, "--resume", str(run_dir), "--json"]) == 0
-    obj = json.loads(capsys.readouterr().out)
+    obj = json.loads(capsys.readouterr().out)["context"]["details"]
     assert obj["n_reused"] == obj["n_evals"] + 1  # + the non-optimised reference
 
 

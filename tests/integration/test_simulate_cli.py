@@ -16,7 +16,11 @@ def test_json_metrics(capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["simulate", "--cycle", "nedc", "--controller", "skyhook", "--duration", "60",
                "--road-class", "c", "--seed", "3", "--json"])
     assert rc == 0
-    out = json.loads(capsys.readouterr().out)
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["context"]["command"] == "simulate" and obj["context"]["seed"] == 3
+    (entry,) = obj["results"]
+    assert entry["cycle"] == "nedc[:60s]" and entry["controller"] == "skyhook"
+    out = entry["metrics"]
     assert tuple(out)[:len(METRIC_KEYS)] == METRIC_KEYS  # the ride keys first, as before
     assert out["diverged"] is False
     assert 0.0 < out["ride_index_m_s2"] < 1.0
@@ -40,13 +44,14 @@ def test_json_metrics(capsys: pytest.CaptureFixture[str]) -> None:
 def test_table_and_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out_dir = tmp_path / "run"
     rc = main(["simulate", "--cycle", "udds", "--controller", "fuzzy", "--duration", "40",
-               "--stop-handling", "hold", "--dt", "0.001", "--out", str(out_dir)])
+               "--stop-handling", "hold", "--dt", "0.001", "--format", "csv",
+               "--out", str(out_dir)])
     assert rc == 0
     text = capsys.readouterr().out
     assert "ride index RI" in text and "wrote 2 files" in text
     assert "SOC end" in text and "Q_loss" in text
     files = sorted(p.name for p in out_dir.iterdir())
-    assert files == ["udds[:40s]_fuzzy_ride.csv", "udds[:40s]_fuzzy_summary.json"]
+    assert files == ["udds-head40s_fuzzy_ride.csv", "udds-head40s_fuzzy_summary.json"]
     summary = json.loads((out_dir / files[1]).read_text())
     assert summary["dt_s"] == 0.001 and summary["stop_handling"] == "hold"
     assert summary["parameters"]["simulation"]["dt_s"] == 0.001

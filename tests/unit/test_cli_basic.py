@@ -13,7 +13,7 @@ from evride.params import get_parameter_set
 
 def test_cycles_json_lists_table2_statistics(capsys):
     assert main(["cycles", "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    data = {r["cycle"]: r["metrics"] for r in json.loads(capsys.readouterr().out)["results"]}
     assert set(data) == {"udds", "nedc", "wltc3b"}
     # PROVENANCE.md verification table: durations exact, max speed to 0.01 km/h
     assert data["udds"]["duration_s"] == 1369

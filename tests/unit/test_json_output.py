@@ -68,7 +68,7 @@ def test_drive_json_and_summary_are_strict_json(tmp_path, capsys):
     csv.write_text("time_s,speed_kmh\n" + "".join(f"{t},0\n" for t in range(30)))
     out = tmp_path / "run"
     assert main(["drive", "--cycle", str(csv), "--json", "--out", str(out)]) == 0
-    m = _strict(capsys.readouterr().out)
+    m = _strict(capsys.readouterr().out)["results"][0]["metrics"]
     assert m["wh_per_km"] is None
     (summary,) = out.glob("*_summary.json")
     assert _strict(summary.read_text())["metrics"]["wh_per_km"] is None

@@ -95,6 +95,8 @@ def test_cli_small_run_writes_files(tmp_path, capsys):
     assert rc == 0
     summary = json.loads(capsys.readouterr().out)
     assert {r["controller"] for r in summary["results"]} == {"passive", "skyhook"}
+    summary = {"results": [{"controller": r["controller"], **r["metrics"]}
+                           for r in summary["results"]]}
     for name in ("lifetime.csv", "lifetime.json", "soh_curves.csv", "soh_vs_km.png"):
         assert (out / name).is_file()
     rows = {(r["controller"], r["ambient_c"]): r for r in summary["results"]}

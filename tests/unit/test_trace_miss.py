@@ -165,7 +165,7 @@ def test_cli_warns_once_on_a_trace_miss(tmp_path, capsys):
                                "speed trace: achieved speed up to 11.")
     assert "motor torque limit in 128 intervals" in lines[0]
     import json
-    assert json.loads(out)["trace_miss_max_kmh"] > 10.0
+    assert json.loads(out)["results"][0]["metrics"]["trace_miss_max_kmh"] > 10.0
 
 
 def test_cli_is_silent_when_the_cycle_is_followed(tmp_path, capsys):

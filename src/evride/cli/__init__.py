@@ -46,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # command not built yet
             raise
         mod.register(sub)
+        if name in sub.choices:  # the sub-parser, for --resume's explicit-flag check
+            sub.choices[name].set_defaults(_parser=sub.choices[name])
     return parser
 
 
@@ -66,7 +68,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args._argv = argv[1:]  # what followed the sub-command (explicit flags, --resume DIR)
     try:
         rc = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not as a warning at interpreter exit

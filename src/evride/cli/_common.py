@@ -10,15 +10,22 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from .._version import versions
 from ..config import load_config
 from ..errors import ParameterError
 from ..params import Parameters
 
 __all__ = [
-    "add_config_option", "add_dask_options", "add_output_options", "add_seed_option",
-    "check_out_dir", "dask_client_from_args", "nonnegative_int", "params_from_args",
-    "positive_float", "positive_int", "print_json", "print_table", "unit_float",
+    "add_config_option", "add_cycle_option", "add_dask_options", "add_output_options",
+    "add_quiet_option", "add_ride_options", "add_seed_option", "check_out_dir",
+    "cycle_names", "dask_client_from_args", "envelope", "load_cycles", "nonnegative_int",
+    "params_from_args", "positive_float", "positive_int", "print_envelope", "print_json",
+    "print_table", "recording_run_args", "restore_run_args", "result_entry", "save_run_args",
+    "unit_float",
 ]
+
+#: the file in an optimize/pareto/calibrate --out folder holding the run's arguments
+RUN_ARGS_NAME = "run_args.json"
 
 
 def add_config_option(p: argparse.ArgumentParser) -> None:
@@ -119,8 +126,286 @@ def unit_float(text: str) -> float:
 
 
 def params_from_args(args: argparse.Namespace) -> Parameters:
-    """Parameters from ``--config`` (or the paper set)."""
-    return load_config(getattr(args, "config", None))
+    """Parameters from ``--config`` (or the paper set) with the shared overrides applied.
+
+    ``--road-class`` → ``road.iso_class``, ``--stop-handling`` → ``road.stop_handling``,
+    ``--dt`` → ``simulation.dt_s`` (the output interval kept a whole multiple of it unless
+    ``--output-dt`` is given), ``--output-dt`` → ``simulation.output_dt_s``; each only where
+    the sub-command has the option and it was given.
+    """
+    params = load_config(getattr(args, "config", None))
+    road: dict[str, Any] = {}
+    if getattr(args, "road_class", None) is not None:
+        road["iso_class"] = args.road_class
+    if getattr(args, "stop_handling", None) is not None:
+        road["stop_handling"] = args.stop_handling
+    sim: dict[str, Any] = {}
+    dt = getattr(args, "dt", None)
+    output_dt = getattr(args, "output_dt", None)
+    if dt is not None:
+        sim["dt_s"] = dt
+        if output_dt is None:  # keep the default output interval valid: the nearest multiple
+            out_dt = params.simulation.output_dt_s
+            sim["output_dt_s"] = max(1, round(out_dt / dt)) * dt
+    if output_dt is not None:
+        sim["output_dt_s"] = output_dt
+    sections: dict[str, dict[str, Any]] = {}
+    if road:
+        sections["road"] = road
+    if sim:
+        sections["simulation"] = sim
+    if sections:
+        params = params.replace(**sections)  # ParameterError → one line, exit 2
+    return params
+
+
+def add_cycle_option(p: argparse.ArgumentParser, *, default: str | None = None,
+                     many: bool = True, what: str = "") -> None:
+    """``--cycle CYCLE`` (repeatable: ``--cycle a --cycle b`` or ``--cycle a b``).
+
+    The parsed value is a list or None; :func:`cycle_names` fills in ``default``. With
+    ``many=False`` the command runs one cycle and :func:`cycle_names` refuses more.
+    """
+    from .. import cycles as _cycles
+
+    names = ", ".join(_cycles.builtin_names())
+    dflt = f" (default {default})" if default is not None else ""
+    help_ = (f"one of {names} (aliases allowed), a CSV file"
+             + (", or 'all'; repeatable" if many else "") + (what or "") + dflt)
+    p.add_argument("--cycle", action="extend", nargs="+", default=None, metavar="CYCLE",
+                   help=help_)
+    p.set_defaults(_cycle_default=default, _cycle_many=many)
+
+
+def cycle_names(args: argparse.Namespace, *, extra: list[str] | None = None) -> list[str]:
+    """The ``--cycle`` names of ``args`` ('all' expanded, each once, default filled in).
+
+    Raises
+    ------
+    ParameterError
+        No cycle and no default, or several for a command that runs one.
+    """
+    from .. import cycles as _cycles
+
+    given = list(args.cycle or []) + list(extra or [])
+    if not given:
+        default = getattr(args, "_cycle_default", None)
+        if default is None:
+            raise ParameterError("the following arguments are required: --cycle")
+        given = [default]
+    expanded: list[str] = []
+    for name in given:
+        expanded.extend(_cycles.builtin_names() if name.strip().lower() == "all" else [name])
+    if not getattr(args, "_cycle_many", True) and len(expanded) > 1:
+        raise ParameterError(f"--cycle: this command runs one cycle; got {len(expanded)} "
+                             f"({', '.join(expanded)})")
+    return expanded
+
+
+def load_cycles(args: argparse.Namespace, *, extra: list[str] | None = None) -> list[Any]:
+    """The :class:`~evride.cycles.DriveCycle` of every ``--cycle`` (each once), cut to
+    ``--duration`` where the command has it; all loaded before any work."""
+    from .. import cycles as _cycles
+
+    loaded: list[Any] = []
+    seen: set[str] = set()
+    duration = getattr(args, "duration", None)
+    for name in cycle_names(args, extra=extra):
+        cyc = _cycles.load(name)
+        if cyc.name in seen:  # "udds ftp72" or "all udds": each cycle once
+            continue
+        seen.add(cyc.name)
+        loaded.append(cyc.head(duration) if duration is not None else cyc)
+    return loaded
+
+
+def add_ride_options(p: argparse.ArgumentParser, *, output_dt: bool = False) -> None:
+    """``--road-class``, ``--stop-handling``, ``--dt`` (and ``--output-dt``): parameter overrides
+    applied by :func:`params_from_args`."""
+    from ..params.road import ISO_CLASSES, STOP_HANDLING
+
+    p.add_argument("--road-class", default=None, metavar="CLASS",
+                   type=lambda s: s.strip().upper(),
+                   help=f"ISO 8608 road class, one of {', '.join(ISO_CLASSES)} "
+                        "(default from the parameters, A)")
+    p.add_argument("--stop-handling", default=None, choices=STOP_HANDLING,
+                   help="road input while stopped: 'zero' (paper) or 'hold' (default from "
+                        "the parameters)")
+    p.add_argument("--dt", type=positive_float, default=None, metavar="SECONDS",
+                   help="simulation step in s (default from the parameters, 0.002)")
+    if output_dt:
+        p.add_argument("--output-dt", type=positive_float, default=None, metavar="SECONDS",
+                       help="interval of the time series written by --out, a multiple of the "
+                            "step (default from the parameters, 0.02)")
+
+
+def add_quiet_option(p: argparse.ArgumentParser, text: str = "no progress bar on stderr") -> None:
+    """``--quiet``."""
+    p.add_argument("--quiet", action="store_true", help=text)
+
+
+# --------------------------------------------------------------------------------------------
+# the one --json shape (docs/output.md)
+# --------------------------------------------------------------------------------------------
+def config_sha256(params: Parameters | None) -> str | None:
+    """SHA-256 of the full parameter set (canonical JSON of ``params.to_dict()``)."""
+    if params is None:
+        return None
+    import hashlib
+    import json
+
+    from ..io import json_safe
+
+    text = json.dumps(json_safe(params.to_dict()), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def result_entry(cycle: str | None, controller: str | None, metrics: Any,
+                 **extra: Any) -> dict[str, Any]:
+    """One element of ``results``: ``{"cycle", "controller", "metrics", **extra}``."""
+    return {"cycle": cycle, "controller": controller, "metrics": dict(metrics or {}), **extra}
+
+
+def envelope(command: str, *, cycles: list[str], controllers: list[str] | None,
+             seed: int | None, params: Parameters | None,
+             results: list[dict[str, Any]], details: dict[str, Any] | None = None
+             ) -> dict[str, Any]:
+    """The object of every ``--json``: ``{"context": {...}, "results": [...]}``.
+
+    ``context``: command, cycles (names), controller (a list of names), seed,
+    config_sha256, versions and ``details`` (command-specific, ``{}`` when none).
+    """
+    return {
+        "context": {"command": command, "cycles": list(cycles),
+                    "controller": list(controllers or []), "seed": seed,
+                    "config_sha256": config_sha256(params), "versions": versions(),
+                    "details": dict(details or {})},
+        "results": list(results),
+    }
+
+
+def print_envelope(command: str, **kw: Any) -> None:
+    """:func:`print_json` of :func:`envelope`."""
+    print_json(envelope(command, **kw))
+
+
+# --------------------------------------------------------------------------------------------
+# --resume DIR alone: the run's arguments are stored in OUT/run_args.json
+# --------------------------------------------------------------------------------------------
+def save_run_args(out: str | os.PathLike[str] | None, command: str, args: argparse.Namespace,
+                  keys: tuple[str, ...]) -> None:
+    """Store the run-defining arguments ``keys`` of ``args`` in ``out/run_args.json``.
+
+    Only into a folder the run has written to (a checkpoint or memo is there), so a run that
+    failed on bad input leaves nothing behind; call it in a ``finally`` after the run.
+    """
+    if out is None:
+        return
+    d = Path(out)
+    if not d.is_dir() or not any(p.name != RUN_ARGS_NAME for p in d.iterdir()):
+        return
+    from ..io import atomic_write_json
+
+    stored = {k: _plain(getattr(args, k, None)) for k in keys}
+    atomic_write_json(Path(out) / RUN_ARGS_NAME, {"command": command, "arguments": stored})
+
+
+@contextlib.contextmanager
+def recording_run_args(out: str | os.PathLike[str] | None, command: str,
+                       args: argparse.Namespace, keys: tuple[str, ...]) -> Iterator[None]:
+    """Around a resumable run: store its arguments when it ends (done or interrupted).
+
+    Not after a user error (:class:`~evride.errors.EvrideError`: nothing of that run is
+    worth resuming), and an existing ``run_args.json`` (the original run's) is never
+    overwritten.
+    """
+    from ..errors import EvrideError
+
+    try:
+        yield
+    except EvrideError:
+        raise
+    except BaseException:
+        _save_new(out, command, args, keys)
+        raise
+    _save_new(out, command, args, keys)
+
+
+def _save_new(out: Any, command: str, args: argparse.Namespace, keys: tuple[str, ...]) -> None:
+    if out is not None and not (Path(out) / RUN_ARGS_NAME).exists():
+        save_run_args(out, command, args, keys)
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, Path):
+        return str(v)
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _explicit_dests(args: argparse.Namespace) -> set[str]:
+    """The option destinations given on the command line (abbreviations included)."""
+    parser = getattr(args, "_parser", None)
+    argv = getattr(args, "_argv", None)
+    if parser is None or argv is None:
+        return set()
+    tokens = [t.split("=", 1)[0] for t in argv if t.startswith("-")]
+    out: set[str] = set()
+    for action in parser._actions:
+        for opt in action.option_strings:
+            if any(t == opt or (t.startswith("--") and len(t) > 2 and opt.startswith(t))
+                   for t in tokens):
+                out.add(action.dest)
+    return out
+
+
+def restore_run_args(args: argparse.Namespace, command: str, keys: tuple[str, ...], *,
+                     phrase: str = "{key}: {stored} there vs {given} now") -> None:
+    """With ``--resume DIR``: fill ``args`` from ``DIR/run_args.json``.
+
+    An argument given explicitly that contradicts the stored one is a one-line error; one
+    not given takes the stored value. A folder without the file (older runs) is left to the
+    checkpoint's own checks.
+    """
+    import json
+
+    resume = getattr(args, "resume", None)
+    if resume is None:
+        return
+    path = Path(resume) / RUN_ARGS_NAME
+    if not path.is_file():
+        return
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        stored = dict(data["arguments"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ParameterError(f"--resume {str(resume)!r}: {RUN_ARGS_NAME} is unreadable "
+                             f"({exc})") from None
+    if data.get("command") != command:
+        raise ParameterError(f"--resume {str(resume)!r} holds an 'evride {data.get('command')}' "
+                             f"run, not 'evride {command}'")
+    explicit = _explicit_dests(args)
+    bad = []
+    for k in keys:
+        if k not in stored:
+            continue
+        given = _plain(getattr(args, k, None))
+        if k in explicit and given != stored[k]:
+            bad.append(phrase.format(key=k, stored=_show(stored[k]), given=_show(given)))
+        else:
+            v = stored[k]
+            setattr(args, k, Path(v) if k in ("config", "eq16") and v is not None else v)
+    if bad:
+        raise ParameterError(f"resume: {str(resume)!r} was started with other "
+                             f"arguments ({RUN_ARGS_NAME}): {'; '.join(bad)}; drop those "
+                             "flags or start a new run")
+
+
+def _show(v: Any) -> str:
+    if isinstance(v, list):
+        return " ".join(str(x) for x in v)
+    return str(v)
 
 
 def print_json(obj: Any) -> None:
@@ -131,7 +416,7 @@ def print_json(obj: Any) -> None:
 
 
 def print_table(title: str, rows: list[tuple[str, Any]]) -> None:
-    """A two-column table on stdout (rich)."""
+    """A two-column table on stdout (rich); labels from :mod:`evride.metrics` by the caller."""
     from rich.console import Console
     from rich.table import Table
 

@@ -8,13 +8,23 @@ import dataclasses
 from .. import cycles as _cycles
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
+    cycle_names,
     params_from_args,
     positive_float,
     positive_int,
-    print_json,
+    print_envelope,
+    recording_run_args,
+    restore_run_args,
 )
+
+#: the arguments that define a run (stored in OUT/run_args.json; --resume DIR reads them back)
+RUN_KEYS = ("targets", "cycle", "duration", "max_evaluations", "joint_only", "seed", "config",
+            "road_class", "stop_handling", "dt")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -30,12 +40,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                     "which targets cannot be met together. Writes calibration.csv/.json and "
                     "calibrated.toml (a --config file) into --out; --resume replays a run's "
                     "evaluations.")
-    p.add_argument("--targets", required=True, metavar="NAME|FILE",
+    p.add_argument("--targets", default=None, metavar="NAME|FILE",
                    help="target set: " + ", ".join(builtin_target_names())
-                        + " (bundled: paper Table 5, Non-OP) or a TOML file")
-    p.add_argument("--cycle", action="append", default=None, metavar="CYCLE",
-                   help="fit on this cycle (repeatable; default: every cycle of the target "
-                        "set, udds, nedc and wltc3b for 'paper')")
+                        + " (bundled: paper Table 5, Non-OP) or a TOML file (required unless "
+                        "--resume DIR)")
+    add_cycle_option(p, what="; fit on these cycles (default: every cycle of the target set, "
+                             "udds, nedc and wltc3b for 'paper')")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of each cycle (quick runs)")
     p.add_argument("--max-evaluations", type=positive_int, default=None, metavar="N",
@@ -44,9 +54,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--joint-only", action="store_true",
                    help="skip the fits of each target group alone (no contradiction check)")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="replay the evaluations of the run in DIR (same settings required) "
-                        "and continue it")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+                   help="replay the evaluations of the run in DIR and continue it; its "
+                        "arguments are read back from DIR/run_args.json (flags that "
+                        "contradict them are an error)")
+    add_quiet_option(p)
+    add_ride_options(p)
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
@@ -62,9 +74,12 @@ def run(args: argparse.Namespace) -> int:
 
     out = args.out if args.out is not None else args.resume
     check_out_dir(out, staged=False)  # a bad --out fails before any work
+    restore_run_args(args, "calibrate", RUN_KEYS)
+    if args.targets is None:
+        raise ParameterError("the following arguments are required: --targets")
     params = params_from_args(args)
     tset = load_targets(args.targets)
-    names = args.cycle if args.cycle else list(tset.cycles)
+    names = cycle_names(args) if args.cycle else list(tset.cycles)
     cycles = {}
     for n in names:
         c = _cycles.load(n)
@@ -75,14 +90,23 @@ def run(args: argparse.Namespace) -> int:
     if args.joint_only:
         tset = dataclasses.replace(tset, fit=dataclasses.replace(tset.fit, groups=False))
     progress = make_calibration_progress(False if (args.quiet or args.json) else None)
-    result = calibrate(tset, params, cycles, seed=args.seed, out_dir=out, resume=args.resume,
-                       progress=progress)
+    with recording_run_args(out, "calibrate", args, RUN_KEYS):  # for --resume DIR
+        result = calibrate(tset, params, cycles, seed=args.seed, out_dir=out,
+                           resume=args.resume, progress=progress)
     summary = result.to_dict()
     summary["out"] = None if out is None else str(out)
     if out is not None:
         write_outputs(result, out, summary)
     if args.json:
-        print_json(summary)
+        per_cycle: dict[str, dict[str, object]] = {c: {} for c in cycles}
+        for row in summary.get("table", []):
+            per_cycle.setdefault(row["cycle"], {})[row["quantity"]] = row.get("fitted")
+        print_envelope(
+            "calibrate", cycles=list(cycles), controllers=[str(tset.controller)],
+            seed=args.seed, params=params,
+            results=[{"cycle": c, "controller": str(tset.controller), "metrics": m}
+                     for c, m in per_cycle.items()],
+            details=summary)
     else:
         print_report(result, out)
     return 0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import cycles as _cycles
-from ._common import print_json
+from ._common import print_envelope
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -21,7 +21,10 @@ def run(args: argparse.Namespace) -> int:
         c = _cycles.load(name)
         data[name] = {**c.stats().as_dict(), "source": c.source}
     if args.json:
-        print_json(data)
+        print_envelope("cycles", cycles=list(data), controllers=None, seed=None, params=None,
+                       results=[{"cycle": name, "controller": None,
+                                 "metrics": {k: v for k, v in s.items() if k != "source"},
+                                 "source": s["source"]} for name, s in data.items()])
         return 0
     from rich.console import Console
     from rich.table import Table

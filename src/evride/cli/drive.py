@@ -7,35 +7,25 @@ import dataclasses
 import sys
 from typing import Any
 
-from .. import cycles as _cycles
 from ..errors import ParameterError
-from ._common import add_config_option, add_output_options, params_from_args, print_json, unit_float
+from ._common import (
+    add_config_option,
+    add_cycle_option,
+    add_output_options,
+    add_quiet_option,
+    load_cycles,
+    params_from_args,
+    print_envelope,
+    unit_float,
+)
 
-# (metric key, table label); the table shows these rows, JSON carries all metrics
-_ROWS: tuple[tuple[str, str], ...] = (
-    ("duration_s", "duration (s)"),
-    ("distance_km", "distance (km)"),
-    ("max_speed_kmh", "max speed (km/h)"),
-    ("mean_speed_kmh", "mean speed incl. stops (km/h)"),
-    ("idle_time_s", "idle time (s)"),
-    ("n_stops", "stops"),
-    ("battery_energy_out_kwh", "battery energy out (kWh)"),
-    ("battery_energy_in_kwh", "battery energy in, regenerated (kWh)"),
-    ("net_battery_energy_kwh", "net battery energy (kWh)"),
-    ("wh_per_km", "consumption (Wh/km)"),
-    ("soc_init", "SOC start"),
-    ("soc_end", "SOC end"),
-    ("ah_throughput", "Ah throughput (Ah)"),
-    ("q_loss_pct", "Q_loss, this cycle (%)"),
-    ("friction_brake_energy_kwh", "friction brake energy (kWh)"),
-    ("limit_events_torque", "limit: motor torque (intervals)"),
-    ("limit_events_power", "limit: discharge power (intervals)"),
-    ("limit_events_speed", "limit: motor speed (intervals)"),
-    ("limit_events_regen", "limit: regen -> friction (intervals)"),
-    ("limit_events_battery", "limit: battery (intervals)"),
-    ("trace_miss_max_kmh", "trace miss, max (km/h)"),
-    ("trace_miss_time_s", "trace miss > 2 km/h (s)"),
-    ("soc_floor_hit", "SOC floor hit (intervals)"),
+#: the table rows (metric keys; labels and units from :mod:`evride.metrics`); JSON has all
+TABLE_KEYS: tuple[str, ...] = (
+    "duration_s", "distance_km", "max_speed_kmh", "mean_speed_kmh", "idle_time_s", "n_stops",
+    "battery_energy_out_kwh", "battery_energy_in_kwh", "net_battery_energy_kwh", "wh_per_km",
+    "soc_init", "soc_end", "ah_throughput", "q_loss_pct", "friction_brake_energy_kwh",
+    "limit_events_torque", "limit_events_power", "limit_events_speed", "limit_events_regen",
+    "limit_events_battery", "trace_miss_max_kmh", "trace_miss_time_s", "soc_floor_hit",
 )
 
 
@@ -46,30 +36,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         description="Backward-facing BEV powertrain over drive cycles: battery energy out, in "
                     "(regenerated) and net, Wh/km, SOC, Ah throughput, capacity fade and limit "
                     "events (paper section 2).")
-    p.add_argument("--cycle", nargs="+", default=["udds"], metavar="CYCLE",
-                   help="one or more of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed), a CSV file, or 'all' (default udds)")
+    add_cycle_option(p, default="udds")
     p.add_argument("--soc0", type=unit_float, default=None, metavar="SOC",
                    help="initial state of charge in (soc_min, soc_max] (default from the "
                         "parameters, 0.9)")
     add_config_option(p)
     add_output_options(p)
+    add_quiet_option(p, "no warnings on stderr")
     p.set_defaults(func=run)
-
-
-def _cycle_list(names: list[str]) -> list[_cycles.DriveCycle]:
-    expanded: list[str] = []
-    for name in names:
-        expanded.extend(_cycles.builtin_names() if name.strip().lower() == "all" else [name])
-    loaded: list[_cycles.DriveCycle] = []
-    seen: set[str] = set()
-    for name in expanded:
-        cyc = _cycles.load(name)
-        if cyc.name in seen:  # "udds ftp72" or "all udds": each cycle once
-            continue
-        seen.add(cyc.name)
-        loaded.append(cyc)
-    return loaded
 
 
 def run(args: argparse.Namespace) -> int:
@@ -87,26 +61,32 @@ def run(args: argparse.Namespace) -> int:
                                  f"soc_max={bat.soc_max}]")
         params = dataclasses.replace(params, battery=dataclasses.replace(bat, soc_init=args.soc0))
     # load every cycle before simulating or writing anything: a bad name fails first
-    cycle_list = _cycle_list(args.cycle)
+    cycle_list = load_cycles(args)
     results = {c.name: simulate_drive(c, params) for c in cycle_list}
     metrics = {name: r.metrics for name, r in results.items()}
-    for name, m in metrics.items():
-        for line in warnings_for(name, m, params):
-            print(f"evride drive: warning: {line}", file=sys.stderr)
+    if not args.quiet:
+        for name, m in metrics.items():
+            for line in warnings_for(name, m, params):
+                print(f"evride drive: warning: {line}", file=sys.stderr)
 
     if args.out is not None:
-        from ..io import atomic_write_json, staged_dir
+        from ..io import atomic_write_json, safe_name, staged_dir
 
         with staged_dir(args.out) as stage:
             for name, res in results.items():
-                res.to_dataframe().to_csv(stage / f"{name}_timeseries.csv", index=False)
-                atomic_write_json(stage / f"{name}_summary.json", {
+                stem = safe_name(name)
+                res.to_dataframe().to_csv(stage / f"{stem}_timeseries.csv", index=False)
+                atomic_write_json(stage / f"{stem}_summary.json", {
                     "cycle": name, "source": res.cycle.source, "metrics": metrics[name],
                     "parameters": params.to_dict()})
 
     if args.json:
         # NaN (e.g. Wh/km of a cycle that does not move) is written as null (print_json)
-        print_json(next(iter(metrics.values())) if len(metrics) == 1 else metrics)
+        print_envelope("drive", cycles=list(metrics), controllers=None, seed=None,
+                       params=params,
+                       results=[{"cycle": name, "controller": None, "metrics": m,
+                                 "source": results[name].cycle.source}
+                                for name, m in metrics.items()])
         return 0
     _print_table(metrics)
     if args.out is not None:
@@ -150,6 +130,7 @@ def _print_table(metrics: dict[str, dict[str, Any]]) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from .. import metrics as _m
     from ._common import _fmt
 
     table = Table(title="evride drive: battery energy and capacity fade per cycle",
@@ -157,6 +138,6 @@ def _print_table(metrics: dict[str, dict[str, Any]]) -> None:
     table.add_column("quantity")
     for name in metrics:
         table.add_column(name, justify="right")
-    for key, label in _ROWS:
-        table.add_row(label, *(_fmt(m[key]) for m in metrics.values()))
+    for key in TABLE_KEYS:
+        table.add_row(_m.label(key), *(_fmt(m[key]) for m in metrics.values()))
     Console(soft_wrap=True).print(table)

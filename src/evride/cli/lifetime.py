@@ -11,12 +11,16 @@ from .. import cycles as _cycles
 from ..errors import ParameterError
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
+    cycle_names,
     params_from_args,
     positive_float,
     positive_int,
-    print_json,
+    print_envelope,
 )
 
 _LABELS = {"passive": "passive", "skyhook": "skyhook", "non_op": "fuzzy (non-opt.)",
@@ -49,9 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                     "every cycle, and only the battery, thermal and fade models are stepped. "
                     "The ambient matters only with the thermal model on ([thermal] enabled = "
                     "true in --config).")
-    p.add_argument("--cycle", default="wltc3b", metavar="CYCLE",
-                   help="one of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed) or a CSV file (default wltc3b)")
+    add_cycle_option(p, default="wltc3b", many=False)
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of the cycle (quick runs)")
     p.add_argument("--ambient", type=_number, nargs="+", default=[-10.0, 25.0, 40.0],
@@ -75,7 +77,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         "first ambient and report the SOH difference to the fast method")
     p.add_argument("--check-head", type=positive_float, default=120.0, metavar="S",
                    help="cycle head (s) of the --check-cycles brute force (default 120)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_quiet_option(p)
+    add_ride_options(p)
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
@@ -115,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
     except ParameterError as exc:
         raise ParameterError(f"charging rule: {exc}") from None
     settings = LifetimeSettings(soh_end=args.soh_end, rule=rule)
-    cycle = _cycles.load(args.cycle)
+    (name,) = cycle_names(args)
+    cycle = _cycles.load(name)
     full_cycle = cycle
     if args.duration is not None:
         cycle = cycle.head(args.duration)
@@ -156,7 +160,13 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         _write(args.out, summary, results, params)
     if args.json:
-        print_json(summary)
+        print_envelope(
+            "lifetime", cycles=[cycle.name], controllers=controllers, seed=args.seed,
+            params=params,
+            results=[{"cycle": cycle.name, "controller": r["controller"],
+                      "metrics": {k: v for k, v in r.items() if k != "controller"}}
+                     for r in rows],
+            details={k: v for k, v in summary.items() if k != "results"})
         return 0
     _print(summary, results)
     if args.out is not None:

@@ -6,36 +6,35 @@ import argparse
 import math
 from typing import Any
 
-from .. import cycles as _cycles
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_dask_options,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
     dask_client_from_args,
+    load_cycles,
     params_from_args,
     positive_float,
     positive_int,
-    print_json,
+    print_envelope,
+    recording_run_args,
+    restore_run_args,
 )
 
-# (metric key, table label) of the non-optimised vs optimised table (paper Table 5 rows first)
-_ROWS: tuple[tuple[str, str], ...] = (
-    ("ride_index_m_s2", "ride index RI (m/s²)"),
-    ("max_travel_front_mm", "max front travel (mm)"),
-    ("max_travel_rear_mm", "max rear travel (mm)"),
-    ("q_loss_pct", "Q_loss, this cycle (%)"),
-    ("soc_end", "SOC end"),
-    ("avg_power_consumed_w", "actuator power consumed, mean (W)"),
-    ("avg_power_regenerated_w", "actuator power regenerated, mean (W)"),
-    ("net_battery_energy_kwh", "net battery energy (kWh)"),
-    ("wh_per_km", "consumption (Wh/km)"),
-    ("ah_throughput", "Ah throughput (Ah)"),
-    ("objective", "objective J"),
+#: rows of the non-optimised vs optimised table (paper Table 5 rows first; labels and units
+#: from :mod:`evride.metrics`)
+TABLE_KEYS: tuple[str, ...] = (
+    "ride_index_m_s2", "max_travel_front_mm", "max_travel_rear_mm", "q_loss_pct", "soc_end",
+    "avg_power_consumed_w", "avg_power_regenerated_w", "net_battery_energy_kwh", "wh_per_km",
+    "ah_throughput", "objective",
 )
-_TERMS = (("ride", "w1·RI/RI_ref"), ("travel_front", "w2·ST_f/ST_f,ref"),
-          ("travel_rear", "w3·ST_r/ST_r,ref"), ("soc", "w4·(1−SOC_end)/SOC_init"),
-          ("qloss", "w5·Q_loss/Q_loss,ref"), ("J", "J"))
+_TERMS = ("ride", "travel_front", "travel_rear", "soc", "qloss", "J")
+#: the arguments that define a run (stored in OUT/run_args.json; --resume DIR reads them back)
+RUN_KEYS = ("cycle", "duration", "generations", "population", "seed", "config", "road_class",
+            "stop_handling", "dt")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -47,9 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                     "SOC, capacity fade), normalised by the non-optimised controller on the same "
                     "cycle and road. Checkpoints every generation into --out; --resume "
                     "continues a run exactly.")
-    p.add_argument("--cycle", required=True, metavar="CYCLE",
-                   help="one of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed) or a CSV file")
+    add_cycle_option(p, many=False, what=" (required unless --resume DIR)")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of the cycle (quick runs)")
     p.add_argument("--generations", type=positive_int, default=None, metavar="N",
@@ -58,8 +55,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--population", type=positive_int, default=None, metavar="M",
                    help="population size (default from the parameters, 40)")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue the run checkpointed in DIR (same settings required)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+                   help="continue the run checkpointed in DIR; its arguments are read back "
+                        "from DIR/run_args.json (flags that contradict them are an error)")
+    add_quiet_option(p)
+    add_ride_options(p)
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
@@ -73,10 +72,9 @@ def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out, staged=False)  # a bad --out fails before any work
     from ..optimize import StudyEvaluator, optimize_controller
 
+    restore_run_args(args, "optimize", RUN_KEYS, phrase="{key}: checkpoint {stored} vs now {given}")
     params = params_from_args(args)
-    cycle = _cycles.load(args.cycle)
-    if args.duration is not None:
-        cycle = cycle.head(args.duration)
+    (cycle,) = load_cycles(args)
     evaluator = StudyEvaluator(cycle, params, seed=args.seed)
     out = args.out if args.out is not None else args.resume
     with dask_client_from_args(args) as client:
@@ -86,27 +84,35 @@ def run(args: argparse.Namespace) -> int:
 
             executor = DaskExecutor(evaluator, client=client)
         try:
-            result = optimize_controller(
-                evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
-                progress=False if (args.quiet or args.json) else None,
-                generations=args.generations, population=args.population, executor=executor,
-            )
+            with recording_run_args(out, "optimize", args, RUN_KEYS):  # for --resume DIR
+                result = optimize_controller(
+                    evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
+                    progress=False if (args.quiet or args.json) else None,
+                    generations=args.generations, population=args.population,
+                    executor=executor,
+                )
         finally:
             if executor is not None:
                 executor.close()
     ref, best = result.reference_metrics, result.best_metrics
     if args.json:
-        print_json({
-            "cycle": cycle.name, "seed": args.seed, "best_J": result.best_J,
-            "best_terms": result.best_terms, "reference_terms": result.reference_terms,
-            "best_genes": result.best_genes.tolist(), "generations_run": result.generations_run,
-            "stop_reason": result.stop_reason,
-            "non_optimised": ref, "optimised": best,
-            "out": None if out is None else str(out),
-        })
+        print_envelope(
+            "optimize", cycles=[cycle.name], controllers=["non_op", "op"], seed=args.seed,
+            params=params,
+            results=[
+                {"cycle": cycle.name, "controller": "non_op", "metrics": ref,
+                 "objective_terms": result.reference_terms, "genes": None},
+                {"cycle": cycle.name, "controller": "op", "metrics": best,
+                 "objective_terms": result.best_terms, "genes": result.best_genes.tolist()},
+            ],
+            details={"best_J": result.best_J, "generations_run": result.generations_run,
+                     "stop_reason": result.stop_reason,
+                     "out": None if out is None else str(out)})
         return 0
     from rich.console import Console
     from rich.table import Table
+
+    from .. import metrics as _m
 
     console = Console(soft_wrap=True)
     console.print(f"[bold]{cycle.name}[/bold]: best J = {result.best_J:.6f} "
@@ -115,15 +121,16 @@ def run(args: argparse.Namespace) -> int:
     t = Table(title="objective terms (paper Eq. 16)")
     for col in ("term", "non-optimised", "optimised"):
         t.add_column(col, justify="left" if col == "term" else "right")
-    for key, label in _TERMS:
-        t.add_row(label, _fmt(result.reference_terms.get(key)), _fmt(result.best_terms.get(key)))
+    for key in _TERMS:
+        t.add_row(_m.label(key), _fmt(result.reference_terms.get(key)),
+                  _fmt(result.best_terms.get(key)))
     console.print(t)
     m = Table(title="non-optimised vs optimised")
     for col in ("quantity", "non-optimised", "optimised", "change"):
         m.add_column(col, justify="left" if col == "quantity" else "right")
-    for key, label in _ROWS:
+    for key in TABLE_KEYS:
         a, b = ref.get(key), best.get(key)
-        m.add_row(label, _fmt(a), _fmt(b), _change(a, b))
+        m.add_row(_m.label(key), _fmt(a), _fmt(b), _change(a, b))
     console.print(m)
     if out is not None:
         console.print(f"written: {out}")

@@ -7,18 +7,27 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .. import cycles as _cycles
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_dask_options,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
     dask_client_from_args,
+    load_cycles,
     params_from_args,
     positive_float,
     positive_int,
-    print_json,
+    print_envelope,
+    recording_run_args,
+    restore_run_args,
 )
+
+#: the arguments that define a run (stored in OUT/run_args.json; --resume DIR reads them back)
+RUN_KEYS = ("cycle", "duration", "objectives", "algorithm", "generations", "population",
+            "eq16", "no_eq16", "seed", "config", "road_class", "stop_handling", "dt")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -35,9 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                     "pareto.json, 2-D projections and a 3-D scatter with the non-optimised, "
                     "passive, skyhook, Eq. 16 optimum and knee-point controllers marked. "
                     "Checkpoints every generation into --out; --resume continues exactly.")
-    p.add_argument("--cycle", required=True, metavar="CYCLE",
-                   help="one of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed) or a CSV file")
+    add_cycle_option(p, many=False, what=" (required unless --resume DIR)")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of the cycle (quick runs)")
     p.add_argument("--objectives", nargs="+", default=None, metavar="KEY",
@@ -57,8 +64,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                          "run the GA here with the same budget, checkpointed in OUT/eq16/)")
     eq.add_argument("--no-eq16", action="store_true", help="do not mark the Eq. 16 optimum")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue the run checkpointed in DIR (same settings required)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+                   help="continue the run checkpointed in DIR; its arguments are read back "
+                        "from DIR/run_args.json (flags that contradict them are an error)")
+    add_quiet_option(p)
+    add_ride_options(p)
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
@@ -93,14 +102,13 @@ def run(args: argparse.Namespace) -> int:
         write_pareto_outputs,
     )
 
-    objectives = check_objectives(args.objectives if args.objectives else DEFAULT_OBJECTIVES)
-    algorithm = check_algorithm(args.algorithm)
     if args.resume is not None and not Path(args.resume).exists():
         raise ParameterError(f"--resume {args.resume!r}: no such folder")
+    restore_run_args(args, "pareto", RUN_KEYS, phrase="{key}: checkpoint {stored} vs now {given}")
+    objectives = check_objectives(args.objectives if args.objectives else DEFAULT_OBJECTIVES)
+    algorithm = check_algorithm(args.algorithm)
     params = params_from_args(args)
-    cycle = _cycles.load(args.cycle)
-    if args.duration is not None:
-        cycle = cycle.head(args.duration)
+    (cycle,) = load_cycles(args)
     evaluator = StudyEvaluator(cycle, params, seed=args.seed)
     eq16 = _load_eq16(args.eq16, evaluator) if args.eq16 is not None else None
     out = Path(args.out) if args.out is not None else (
@@ -113,19 +121,20 @@ def run(args: argparse.Namespace) -> int:
 
             executor = DaskExecutor(evaluator, client=client)
         try:
-            result = pareto_tune(
-                evaluator, params, objectives=objectives, algorithm=algorithm, seed=args.seed,
-                generations=args.generations, population=args.population, out_dir=out,
-                resume=args.resume, progress=False if quiet else None, executor=executor)
-            if eq16 is None and not args.no_eq16:
-                eq_dir = None if out is None else out / "eq16"
-                resume = eq_dir if eq_dir is not None and (eq_dir / "checkpoint.json").is_file() \
-                    else None
-                eq16 = optimize_controller(
-                    evaluator, params, seed=args.seed, out_dir=eq_dir, resume=resume,
-                    progress=False if quiet else None,
-                    generations=args.generations,
-                    population=args.population, executor=executor)
+            with recording_run_args(out, "pareto", args, RUN_KEYS):  # --resume DIR
+                result = pareto_tune(
+                    evaluator, params, objectives=objectives, algorithm=algorithm, seed=args.seed,
+                    generations=args.generations, population=args.population, out_dir=out,
+                    resume=args.resume, progress=False if quiet else None, executor=executor)
+                if eq16 is None and not args.no_eq16:
+                    eq_dir = None if out is None else out / "eq16"
+                    has_ckpt = eq_dir is not None and (eq_dir / "checkpoint.json").is_file()
+                    resume = eq_dir if has_ckpt else None
+                    eq16 = optimize_controller(
+                        evaluator, params, seed=args.seed, out_dir=eq_dir, resume=resume,
+                        progress=False if quiet else None,
+                        generations=args.generations,
+                        population=args.population, executor=executor)
         finally:
             if executor is not None:
                 executor.close()
@@ -138,13 +147,19 @@ def run(args: argparse.Namespace) -> int:
         files = write_pareto_outputs(result, markers, out, extra=extra)
     s = result.summary()
     if args.json:
-        print_json({**extra, "objectives": s["objectives"], "algorithm": algorithm,
-                    "seed": args.seed, "front_size": s["front_size"],
-                    "generations_run": s["generations_run"], "stop_reason": s["stop_reason"],
-                    "hv_reference_point": s["hv_reference_point"],
-                    "hypervolume": result.history["hypervolume"].tolist(),
-                    "knee": s["knee"], "markers": markers,
-                    "out": None if out is None else str(out)})
+        results = [{"cycle": cycle.name, "controller": key,
+                    "metrics": mk.get("metrics", {}),
+                    **{k: v for k, v in mk.items() if k != "metrics"}}
+                   for key, mk in markers.items()]
+        print_envelope(
+            "pareto", cycles=[cycle.name], controllers=list(markers), seed=args.seed,
+            params=params, results=results,
+            details={**extra, "objectives": s["objectives"], "algorithm": algorithm,
+                     "front_size": s["front_size"], "generations_run": s["generations_run"],
+                     "stop_reason": s["stop_reason"],
+                     "hv_reference_point": s["hv_reference_point"],
+                     "hypervolume": result.history["hypervolume"].tolist(),
+                     "knee": s["knee"], "out": None if out is None else str(out)})
         return 0
     from rich.console import Console
     from rich.table import Table

@@ -11,12 +11,18 @@ from pathlib import Path
 from ..ablation import ABLATIONS
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_dask_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
+    cycle_names,
     dask_client_from_args,
     params_from_args,
     positive_int,
 )
+
+DEFAULT_CYCLES = ("udds", "nedc", "wltc3b")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -35,8 +41,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="results folder (default: results/)")
     add_seed_option(p)
     add_config_option(p)
-    p.add_argument("--cycles", nargs="+", metavar="CYCLE", default=["udds", "nedc", "wltc3b"],
-                   help="drive cycles (default: udds nedc wltc3b; aliases such as wltc3 work)")
+    add_cycle_option(p, what=" (default: udds nedc wltc3b; aliases such as wltc3 work)")
+    p.add_argument("--cycles", nargs="+", metavar="CYCLE", default=None,
+                   help="deprecated spelling of --cycle (still works)")
+    add_ride_options(p)
     p.add_argument("--ablation", choices=ABLATIONS, default=None,
                    help="also run the ablation: 'degradation' = the GA per cycle with the full "
                    "objective and without its battery terms (w4 = w5 = 0), each over "
@@ -55,8 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="'all': also tune one controller on the sum of J over all cycles and "
                    "evaluate it on each (row 'all' of the robustness table; implies "
                    "--robustness); 'each': the per-cycle optima only")
-    p.add_argument("--quiet", action="store_true",
-                   help="no progress bars or stage messages on stderr")
+    add_quiet_option(p, "no progress bars or stage messages on stderr")
     add_dask_options(p)
     p.set_defaults(func=run)
 
@@ -71,6 +78,11 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     if args.ablation_seeds is not None and args.ablation is None:
         raise ParameterError("--ablation-seeds needs --ablation degradation")
+    if args.cycles is not None and not args.quiet:
+        print("evride reproduce: warning: --cycles is deprecated; use --cycle (repeatable)",
+              file=sys.stderr)
+    names = (cycle_names(args, extra=args.cycles) if (args.cycle or args.cycles)
+             else list(DEFAULT_CYCLES))
     params = params_from_args(args)
     handler = None
     if not args.quiet:
@@ -89,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
                 def executor(ev):  # type: ignore[no-untyped-def]  # one executor per cycle
                     return DaskExecutor(ev, client=client)
 
-            result = run_study(params, out_dir=args.out, cycles=args.cycles, seed=args.seed,
+            result = run_study(params, out_dir=args.out, cycles=names, seed=args.seed,
                                quick=args.quick, progress=not args.quiet, executor=executor,
                                ablation=args.ablation,
                                ablation_seeds=args.ablation_seeds or 3,

@@ -6,17 +6,20 @@ import argparse
 import math
 from typing import Any
 
-from .. import cycles as _cycles
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_dask_options,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
     dask_client_from_args,
+    load_cycles,
     params_from_args,
     positive_float,
     positive_int,
-    print_json,
+    print_envelope,
 )
 
 
@@ -30,9 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                     "mu*. Samples are evaluated in batches like a GA generation; the batches "
                     "are kept in OUT/memo/ so --resume continues an interrupted run. Writes "
                     "sensitivity.csv, sensitivity.json and sensitivity.png into --out.")
-    p.add_argument("--cycle", required=True, metavar="CYCLE",
-                   help="one of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed) or a CSV file")
+    add_cycle_option(p, many=False, what=" (required)")
     p.add_argument("--duration", type=positive_float, default=None, metavar="S",
                    help="use only the first S seconds of the cycle")
     p.add_argument("--method", choices=("sobol", "morris"), default="sobol",
@@ -46,7 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="fuzzy input pair (control.fuzzy_inputs), where the kernel has it")
     p.add_argument("--resume", metavar="DIR", default=None,
                    help="continue the run whose memo is in DIR (same settings required)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_quiet_option(p)
+    add_ride_options(p)
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
@@ -73,9 +75,7 @@ def run(args: argparse.Namespace) -> int:
             raise ParameterError("--input-pair: this version's kernel has one input pair "
                                  "(velocity-acceleration); control.fuzzy_inputs is not there")
         params = params.replace(control={"fuzzy_inputs": args.input_pair})
-    cycle = _cycles.load(args.cycle)
-    if args.duration is not None:
-        cycle = cycle.head(args.duration)
+    (cycle,) = load_cycles(args)
     evaluator = StudyEvaluator(cycle, params, seed=args.seed)
     out = args.out if args.out is not None else args.resume
     with dask_client_from_args(args) as client:
@@ -97,8 +97,13 @@ def run(args: argparse.Namespace) -> int:
     if out is not None:
         result.save(out)
     if args.json:
-        print_json({"cycle": cycle.name, "seed": args.seed, **result.to_dict(),
-                    "out": None if out is None else str(out)})
+        d = result.to_dict()
+        print_envelope(
+            "sensitivity", cycles=[cycle.name], controllers=["fuzzy"], seed=args.seed,
+            params=params,
+            results=[{"cycle": cycle.name, "controller": "fuzzy", "metrics": {},
+                      "indices": d.pop("indices"), "output_stats": d.pop("output_stats")}],
+            details={**d, "out": None if out is None else str(out)})
         return 0
     from rich.console import Console
     from rich.table import Table

@@ -1,149 +1,179 @@
-"""``evride simulate``: one closed-loop ride over a drive cycle (passive, skyhook or fuzzy).
+"""``evride simulate``: closed-loop rides over drive cycles (passive, skyhook, fuzzy, lqr).
 
-The run is the coupled :class:`evride.Simulation`: ride metrics and, through
+Each run is the coupled :class:`evride.Simulation`: ride metrics and, through
 :func:`evride.coupling.couple`, the battery and fade of the same run (traction + aux +
-actuator electric power).
+actuator electric power). ``--cycle`` is repeatable and ``--controller all`` runs passive,
+skyhook, fuzzy and lqr: one comparison table, one JSON with a result per run
+(docs/output.md). ``--figures`` draws the engineer's figures into ``--out``
+(docs/figures.md).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import contextlib
+import io
+import sys
 from typing import Any
 
-from .. import cycles as _cycles
 from ..control.base import CONTROLLER_NAMES
-from ..params.road import ISO_CLASSES, STOP_HANDLING
 from ._common import (
     add_config_option,
+    add_cycle_option,
     add_output_options,
+    add_quiet_option,
+    add_ride_options,
     add_seed_option,
+    load_cycles,
     params_from_args,
     positive_float,
-    print_json,
-    print_table,
+    print_envelope,
 )
 
-# (metric key, table label)
-_ROWS: tuple[tuple[str, str], ...] = (
-    ("ride_index_m_s2", "ride index RI (m/s²)"),
-    ("a_z_w_rms_m_s2", "Wk-weighted heave RMS (m/s²)"),
-    ("a_pitch_w_rms_rad_s2", "We-weighted pitch RMS (rad/s²)"),
-    ("a_roll_w_rms_rad_s2", "We-weighted roll RMS (rad/s²)"),
-    ("max_travel_front_mm", "max suspension travel, front (mm)"),
-    ("max_travel_rear_mm", "max suspension travel, rear (mm)"),
-    ("avg_power_consumed_w", "actuator power consumed, mean (W)"),
-    ("avg_power_regenerated_w", "actuator power regenerated, mean (W)"),
-    ("actuator_energy_electric_J", "actuator electric energy, net (J)"),
-    ("airborne_fraction", "time with a wheel airborne (fraction)"),
-    ("tyre_load_rms_N", "dynamic tyre load RMS (N)"),
-    ("diverged", "diverged"),
-    ("net_battery_energy_kwh", "net battery energy, incl. actuators (kWh)"),
-    ("soc_end", "SOC end"),
-    ("ah_throughput", "Ah throughput (Ah)"),
-    ("q_loss_pct", "Q_loss, this cycle (%)"),
+#: the table rows (metric keys; labels and units from :mod:`evride.metrics`)
+TABLE_KEYS: tuple[str, ...] = (
+    "ride_index_m_s2", "a_z_w_rms_m_s2", "a_pitch_w_rms_rad_s2", "a_roll_w_rms_rad_s2",
+    "max_travel_front_mm", "max_travel_rear_mm", "avg_power_consumed_w",
+    "avg_power_regenerated_w", "actuator_energy_electric_J", "airborne_fraction",
+    "tyre_load_rms_N", "diverged", "net_battery_energy_kwh", "soc_end", "ah_throughput",
+    "q_loss_pct",
 )
+#: what ``--controller all`` runs, in this order
+ALL_CONTROLLERS: tuple[str, ...] = ("passive", "skyhook", "fuzzy", "lqr")
+TIME_SERIES_FORMATS = ("parquet", "csv")
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``simulate`` sub-command."""
     p = sub.add_parser(
-        "simulate", help="closed-loop full-car ride over a drive cycle",
-        description="Simulate the 7-DOF full car with the chosen corner controllers over a "
-                    "drive cycle on an ISO 8608 road and report ride comfort (ISO 2631-1 "
-                    "ride index), suspension travel and actuator power (paper section 3).")
-    p.add_argument("--cycle", default="udds", metavar="CYCLE",
-                   help="one of " + ", ".join(_cycles.builtin_names())
-                        + " (aliases allowed) or a CSV file (default udds)")
-    p.add_argument("--controller", default="fuzzy", choices=CONTROLLER_NAMES,
-                   help="corner controller (default fuzzy, the non-optimised one)")
-    p.add_argument("--road-class", default=None, metavar="CLASS",
-                   type=lambda s: s.strip().upper(),
-                   help=f"ISO 8608 road class, one of {', '.join(ISO_CLASSES)} "
-                        "(default from the parameters, A)")
-    p.add_argument("--stop-handling", default=None, choices=STOP_HANDLING,
-                   help="road input while stopped: 'zero' (paper) or 'hold' (default from "
-                        "the parameters)")
-    p.add_argument("--dt", type=positive_float, default=None, metavar="SECONDS",
-                   help="simulation step in s (default from the parameters, 0.002)")
-    p.add_argument("--output-dt", type=positive_float, default=None, metavar="SECONDS",
-                   help="interval of the time series written by --out, a multiple of the step "
-                        "(default from the parameters, 0.02)")
+        "simulate", help="closed-loop full-car ride over drive cycles",
+        description="Simulate the 7-DOF full car with the chosen corner controllers over drive "
+                    "cycles on an ISO 8608 road and report ride comfort (ISO 2631-1 ride "
+                    "index), suspension travel, actuator power and the battery of the same run "
+                    "(paper section 3). --controller all compares passive, skyhook, fuzzy and "
+                    "lqr in one table.")
+    add_cycle_option(p, default="udds")
+    p.add_argument("--controller", action="extend", nargs="+", default=None,
+                   choices=(*CONTROLLER_NAMES, "all"), metavar="NAME",
+                   help=f"corner controller(s): {', '.join(CONTROLLER_NAMES)} or 'all' "
+                        f"({' '.join(ALL_CONTROLLERS)}); repeatable (default fuzzy, the "
+                        "non-optimised one)")
+    add_ride_options(p, output_dt=True)
     p.add_argument("--duration", type=positive_float, default=None, metavar="SECONDS",
-                   help="simulate only the first SECONDS of the cycle")
+                   help="simulate only the first SECONDS of each cycle")
+    p.add_argument("--format", choices=TIME_SERIES_FORMATS, default="parquet",
+                   help="file format of the time series written by --out (default parquet)")
+    p.add_argument("--figures", action="store_true",
+                   help="also draw the figures of docs/figures.md into --out (transmissibility, "
+                        "PSD, bump and pothole per controller, time plots)")
     add_seed_option(p)
     add_config_option(p)
     add_output_options(p)
+    add_quiet_option(p, "no warnings or notes on stderr")
     p.set_defaults(func=run)
+
+
+def controller_names(args: argparse.Namespace) -> list[str]:
+    """The ``--controller`` list ('all' expanded, each once, default fuzzy)."""
+    names: list[str] = []
+    for n in args.controller or ["fuzzy"]:
+        names.extend(ALL_CONTROLLERS if n == "all" else [n])
+    return list(dict.fromkeys(names))
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``evride simulate``."""
+    from ..errors import ParameterError
     from ._common import check_out_dir
+
     check_out_dir(args.out)  # a bad --out fails before any work
+    if args.figures and args.out is None:
+        raise ParameterError("--figures needs --out DIR (the PNG files go there)")
+    from ..io import safe_name
     from ..simulation import Simulation
     from ..suspension import RIDE_METRIC_KEYS as RIDE_KEYS
 
     params = params_from_args(args)
-    road: dict[str, Any] = {}
-    if args.road_class is not None:
-        road["iso_class"] = args.road_class
-    if args.stop_handling is not None:
-        road["stop_handling"] = args.stop_handling
-    sim: dict[str, Any] = {}
-    if args.dt is not None:
-        sim["dt_s"] = args.dt
-        # Keep the default output interval valid for any step: the nearest whole multiple.
-        if args.output_dt is None:
-            out_dt = params.simulation.output_dt_s
-            sim["output_dt_s"] = max(1, round(out_dt / args.dt)) * args.dt
-    if args.output_dt is not None:
-        sim["output_dt_s"] = args.output_dt
-    sections: dict[str, dict[str, Any]] = {}
-    if road:
-        sections["road"] = road
-    if sim:
-        sections["simulation"] = sim
-    if sections:
-        params = params.replace(**sections)  # ParameterError → one line, exit 2
+    cycle_list = load_cycles(args)
+    controllers = controller_names(args)
+    runs: list[tuple[Any, str, Any, Any]] = []  # (cycle, controller, simulation, result)
+    for cycle in cycle_list:
+        for ctrl in controllers:
+            simulation = Simulation(params, cycle, controller=ctrl, seed=args.seed)
+            err = io.StringIO() if args.quiet else sys.stderr
+            with contextlib.redirect_stderr(err):
+                result = simulation.run()
+            runs.append((cycle, ctrl, simulation, result))
 
-    cycle = _cycles.load(args.cycle)
-    if args.duration is not None:
-        cycle = cycle.head(args.duration)
-    simulation = Simulation(params, cycle, controller=args.controller, seed=args.seed)
-    result = simulation.run()
-    # the ride keys first (in their order, as before the run was coupled), then the battery's
-    metrics = {k: result.metrics[k] for k in RIDE_KEYS if k in result.metrics}
-    metrics.update((k, v) for k, v in result.metrics.items() if k not in metrics)
-    summary = {
-        "cycle": cycle.name, "controller": args.controller, "seed": args.seed,
-        "road_class": params.road.iso_class, "stop_handling": params.road.stop_handling,
-        "dt_s": params.simulation.dt_s, "duration_s": simulation.ride_setup().duration_s,
-        "metrics": _json_ready(metrics),
-    }
+    entries = []
+    for cycle, ctrl, simulation, result in runs:
+        # the ride keys first (in their order, as before the run was coupled), then the rest
+        metrics = {k: result.metrics[k] for k in RIDE_KEYS if k in result.metrics}
+        metrics.update((k, v) for k, v in result.metrics.items() if k not in metrics)
+        entries.append((cycle, ctrl, simulation, result, metrics))
 
+    n_files = 0
     if args.out is not None:
         from ..io import atomic_write_json, staged_dir
 
         with staged_dir(args.out) as stage:
-            result.to_dataframe("ride").to_csv(
-                stage / f"{cycle.name}_{args.controller}_ride.csv", index=False)
-            atomic_write_json(stage / f"{cycle.name}_{args.controller}_summary.json",
-                              {**summary, "parameters": params.to_dict()})
+            for cycle, ctrl, simulation, result, metrics in entries:
+                stem = f"{safe_name(cycle.name)}_{ctrl}"
+                df = result.to_dataframe("ride")
+                if args.format == "csv":
+                    df.to_csv(stage / f"{stem}_ride.csv", index=False)
+                else:
+                    df.to_parquet(stage / f"{stem}_ride.parquet", index=False)
+                atomic_write_json(stage / f"{stem}_summary.json", {
+                    "cycle": cycle.name, "controller": ctrl, "seed": args.seed,
+                    "road_class": params.road.iso_class,
+                    "stop_handling": params.road.stop_handling, "dt_s": params.simulation.dt_s,
+                    "duration_s": simulation.ride_setup().duration_s, "metrics": metrics,
+                    "parameters": params.to_dict()})
+                n_files += 2
+            if args.figures:
+                from ..manoeuvres import write_figures
+
+                n_files += len(write_figures(stage, params, [r for *_, r, _ in entries],
+                                             controllers=controllers, seed=args.seed))
 
     if args.json:
-        print_json(summary["metrics"])
+        print_envelope(
+            "simulate", cycles=[c.name for c in cycle_list], controllers=controllers,
+            seed=args.seed, params=params,
+            results=[{"cycle": c.name, "controller": ctrl, "metrics": m,
+                      "road_class": params.road.iso_class,
+                      "stop_handling": params.road.stop_handling,
+                      "dt_s": params.simulation.dt_s,
+                      "duration_s": sim.ride_setup().duration_s}
+                     for c, ctrl, sim, _, m in entries])
         return 0
-    print_table(
-        f"evride simulate: {cycle.name}, {args.controller}, ISO class {params.road.iso_class}, "
-        f"seed {args.seed}",
-        [(label, metrics[key]) for key, label in _ROWS],
-    )
+    _print_table(entries, params, args.seed)
     if args.out is not None:
-        print(f"wrote 2 files to {args.out}")
+        print(f"wrote {n_files} files to {args.out}")
     return 0
 
 
-def _json_ready(obj: dict[str, Any]) -> dict[str, Any]:
-    """NaN (a diverged run) is not JSON: write null."""
-    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in obj.items()}
+def _print_table(entries: list[Any], params: Any, seed: int) -> None:
+    from .. import metrics as _m
+    from ._common import print_table
+
+    title = (f"evride simulate: {{}}ISO class {params.road.iso_class}, seed {seed}")
+    if len(entries) == 1:
+        cycle, ctrl, _, _, metrics = entries[0]
+        print_table(title.format(f"{cycle.name}, {ctrl}, "), _m.table_rows(metrics, TABLE_KEYS))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    from ._common import _fmt
+
+    cycles = list(dict.fromkeys(e[0].name for e in entries))
+    table = Table(title=title.format(", ".join(cycles) + ", " if len(cycles) == 1 else ""),
+                  show_header=True, header_style="bold")
+    table.add_column("quantity")
+    for cycle, ctrl, *_ in entries:
+        table.add_column(ctrl if len(cycles) == 1 else f"{cycle.name}\n{ctrl}", justify="right")
+    for key in TABLE_KEYS:
+        table.add_row(_m.label(key), *(_fmt(e[4].get(key)) for e in entries))
+    Console(soft_wrap=True).print(table)

@@ -25,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="results folder (default: sweep-<config stem>/ in the working folder)")
     add_dask_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object (docs/output.md) instead of the table")
     p.set_defaults(func=run)
 
 
@@ -73,21 +75,47 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if progress is not None:
             progress.close()
+    if args.json:
+        _print_json(spec, result)
+        return 0
     _print_summary(spec, result)
     return 0
+
+
+def _print_json(spec: Any, result: Any) -> None:
+    from .. import metrics as _m
+    from ._common import print_envelope
+
+    table = result.table
+    rows = []
+    for _, row in table.iterrows():
+        rec = {c: (row[c].item() if hasattr(row[c], "item") else row[c]) for c in table.columns}
+        rows.append({"cycle": rec.get("cycle"), "controller": rec.get("controller"),
+                     "metrics": {k: v for k, v in rec.items() if _m.is_registered(k)},
+                     "point": rec.get("point"), "seed": rec.get("seed"),
+                     "values": {k: rec.get(k) for k in spec.swept_keys}})
+    print_envelope(
+        "sweep", cycles=sorted({str(r["cycle"]) for r in rows}),
+        controllers=sorted({str(r["controller"]) for r in rows}), seed=None, params=None,
+        results=rows,
+        details={"metric": spec.metric, "swept": list(spec.swept_keys),
+                 "n_computed": result.n_computed, "n_reused": result.n_reused,
+                 "out": str(result.out_dir)})
 
 
 def _print_summary(spec: Any, result: Any) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from .. import metrics as _m
     from ._common import _fmt
 
     table = result.table
     t = Table(title=f"evride sweep: {len(table)} points, metric {spec.metric}")
     cols = ["point", "cycle", "seed", "controller", *spec.swept_keys, spec.metric]
     for c in cols:
-        t.add_column(c, justify="left" if c in ("cycle", "controller") else "right")
+        head = _m.label(c) if c == spec.metric else c
+        t.add_column(head, justify="left" if c in ("cycle", "controller") else "right")
     for _, row in table.iterrows():
         t.add_row(*(_fmt(row[c].item() if hasattr(row[c], "item") else row[c]) for c in cols))
     console = Console(soft_wrap=True)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -81,6 +82,39 @@ class DriveCycle:
 
     def __len__(self) -> int:
         return self.time_s.size
+
+    def __repr__(self) -> str:
+        return (f"DriveCycle(name={self.name!r}, samples={self.time_s.size}, "
+                f"duration_s={self.duration_s:g}, distance_km={self._distance[-1] / 1e3:.3f}, "
+                f"max_speed_kmh={float(self.speed_kmh.max()):.1f})")
+
+    def summary(self) -> dict[str, float | int | str]:
+        """Name, source and the Table-2 statistics (:meth:`stats`) as one plain dict."""
+        return {"name": self.name, "source": self.source, **self.stats().as_dict()}
+
+    def to_dataframe(self) -> Any:
+        """``time_s``, ``speed_kmh``, ``speed_m_per_s``, ``distance_m``, ``acceleration_m_per_s2``.
+        """
+        import pandas as pd
+
+        return pd.DataFrame({"time_s": self.time_s, "speed_kmh": self.speed_kmh,
+                             "speed_m_per_s": self.speed_m_per_s, "distance_m": self.distance_m,
+                             "acceleration_m_per_s2": self.acceleration_m_per_s2()})
+
+    def plot(self, ax: object = None) -> object:
+        """Speed (km/h) against time; returns the matplotlib Axes."""
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            _, ax = plt.subplots(figsize=(9.0, 3.0), layout="constrained")
+        ax.plot(self.time_s, self.speed_kmh, lw=0.9, label=self.name)  # type: ignore[attr-defined]
+        ax.set_xlabel("time (s)")  # type: ignore[attr-defined]
+        ax.set_ylabel("speed (km/h)")  # type: ignore[attr-defined]
+        s = self.stats()
+        ax.set_title(f"{self.name}: {s.distance_km:.2f} km, "  # type: ignore[attr-defined]
+                     f"{s.duration_s:.0f} s, max {s.max_speed_kmh:.1f} km/h")
+        ax.grid(alpha=0.3)  # type: ignore[attr-defined]
+        return ax
 
     @property
     def duration_s(self) -> float:
