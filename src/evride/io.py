@@ -5,14 +5,21 @@ place with :func:`os.replace`, so an interrupted run never leaves a half-written
 Files get the mode an ordinary ``open()`` would give them (``0o666`` less the umask), not
 the ``0o600`` of :func:`tempfile.mkstemp`.
 
+A result folder is written as a whole (:func:`staged_folder`, :func:`resumable_folder`):
+everything goes into a staging folder beside it, which then replaces it in one atomic step,
+``renameat2(RENAME_EXCHANGE)`` on Linux (:func:`commit_folder`; two renames elsewhere, with a
+documented window). :func:`staged_dir` instead moves staged files *into* an existing folder
+one by one (each atomic): for ``evride report``, which adds files to a results folder.
+
 A run killed hard (SIGKILL, power loss) can leave its hidden staging folder
 ``.<name>.evride-stage-<host>-<pid>-<random>`` behind; :func:`remove_stale_stages` (called
-by :func:`staged_dir`) removes those of dead processes on this host.
+by :func:`staged_dir` and :func:`staged_folder`) removes those of dead processes on this host.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import json
 import os
@@ -20,19 +27,23 @@ import re
 import secrets
 import shutil
 import socket
+import stat
+import sys
 import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-__all__ = ["atomic_write_bytes", "atomic_write_json", "atomic_write_text", "dumps_json",
-           "json_safe", "remove_stale_stages", "safe_name", "staged_dir"]
+__all__ = ["WORK_SUFFIX", "ExchangeUnavailable", "atomic_write_bytes", "atomic_write_json",
+           "atomic_write_text", "commit_folder", "dumps_json", "exchange_folders", "json_safe",
+           "remove_stale_stages", "resumable_folder", "resume_folder", "safe_name",
+           "staged_dir", "staged_folder", "work_folder"]
 
 _STAGE_TAG = "evride-stage"
 # mkdtemp appends 8 characters of this alphabet (tempfile._RandomNameSequence)
 _STAGE_RE = re.compile(
-    rf"^\..*\.{_STAGE_TAG}-(?P<host>[0-9a-f]{{8}})-(?P<pid>[0-9]+)-[a-z0-9_]{{8}}$"
+    rf"^\..*\.{_STAGE_TAG}-(?P<host>[0-9a-f]{{8}})-(?P<pid>[0-9]+)-(?P<rand>[a-z0-9_]{{8}})$"
 )
 
 
@@ -85,7 +96,9 @@ def remove_stale_stages(out_dir: str | os.PathLike[str]) -> list[Path]:
 
     Only folders whose name matches the staging pattern exactly, that were made on this
     host by a process that no longer exists and that are older than the current process
-    are removed. Staging folders of live processes or other hosts are kept.
+    are removed. Staging folders of live processes or other hosts are kept. A folder the
+    two-rename fallback of :func:`commit_folder` set aside (``…-old_…``) while ``out_dir``
+    is missing is renamed back to ``out_dir`` instead (a kill inside that fallback's window).
     """
     parent = Path(out_dir).parent
     removed: list[Path] = []
@@ -108,6 +121,11 @@ def remove_stale_stages(out_dir: str | os.PathLike[str]) -> list[Path]:
         pid = int(m.group("pid"))
         if pid == os.getpid() or _pid_alive(pid):
             continue
+        if (m.group("rand").startswith(_ASIDE_PREFIX) and m.group(0).startswith(
+                f".{Path(out_dir).name}.{_STAGE_TAG}-") and not os.path.lexists(out_dir)):
+            with contextlib.suppress(OSError):
+                os.rename(entry.path, out_dir)
+                continue
         shutil.rmtree(entry.path, ignore_errors=True)
         if not os.path.lexists(entry.path):
             removed.append(Path(entry.path))
@@ -214,7 +232,11 @@ def _json_default(obj: Any) -> Any:
 
 @contextlib.contextmanager
 def staged_dir(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
-    """Stage the files of one output folder and move them into place on success.
+    """Stage files for an existing folder and move them into it one by one on success.
+
+    Per-file atomic, not whole-folder: for adding files to a folder whose other files stay
+    (``evride report`` writes into a results folder). A result folder of its own is written
+    with :func:`staged_folder`.
 
     Files are written into a hidden temporary folder next to ``out_dir``; when the
     ``with`` block ends without an exception each file is moved into ``out_dir`` with
@@ -237,3 +259,243 @@ def staged_dir(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
                 os.replace(src, dst)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+# --------------------------------------------------------------------------------------------
+# Whole-folder commit: stage everything, then switch it in with one atomic operation
+# --------------------------------------------------------------------------------------------
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2  # linux/fs.h
+#: renameat2 system-call numbers, for a libc without the wrapper (glibc < 2.28, some musl)
+_SYS_RENAMEAT2 = {"x86_64": 316, "amd64": 316, "aarch64": 276, "arm64": 276}
+_NO_EXCHANGE_ERRNOS = frozenset(
+    e for e in (getattr(errno, n, None) for n in ("ENOSYS", "EINVAL", "ENOTSUP", "EOPNOTSUPP"))
+    if e is not None)
+_STAGE_CHARS = "abcdefghijklmnopqrstuvwxyz0123456789_"
+#: random part of the name a folder set aside by the two-rename fallback gets
+_ASIDE_PREFIX = "old_"
+
+
+class ExchangeUnavailable(OSError):
+    """``renameat2(RENAME_EXCHANGE)`` is not there (not Linux, old kernel or libc, or a file
+    system without it); :func:`commit_folder` then falls back to two renames."""
+
+
+def _load_renameat2() -> Any:
+    """A callable ``(src: bytes, dst: bytes, flags: int) -> int`` (``-1`` and errno on error),
+    or None where the call does not exist. libc's ``renameat2`` when it has one, else the raw
+    ``syscall`` with the architecture's number (x86_64 316, aarch64 276)."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+    import platform
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+    except OSError:
+        return None
+    fn = getattr(libc, "renameat2", None)
+    if fn is not None:
+        fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                       ctypes.c_uint]
+        fn.restype = ctypes.c_int
+        return lambda a, b, flags: fn(_AT_FDCWD, a, _AT_FDCWD, b, flags)
+    nr = _SYS_RENAMEAT2.get(platform.machine().lower())
+    sc = getattr(libc, "syscall", None)
+    if nr is None or sc is None:
+        return None
+    sc.restype = ctypes.c_long
+    return lambda a, b, flags: sc(ctypes.c_long(nr), ctypes.c_int(_AT_FDCWD), ctypes.c_char_p(a),
+                                  ctypes.c_int(_AT_FDCWD), ctypes.c_char_p(b),
+                                  ctypes.c_uint(flags))
+
+
+_RENAMEAT2: Any = _load_renameat2()
+
+
+def exchange_folders(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> None:
+    """Swap the folders ``a`` and ``b`` in one atomic step (``renameat2(RENAME_EXCHANGE)``).
+
+    Both must exist. Every observer sees either the two folders as they were or swapped,
+    nothing in between, and a kill cannot split the step.
+
+    Raises
+    ------
+    ExchangeUnavailable
+        Not Linux, or the kernel, libc or file system lacks the call (ENOSYS, EINVAL, ENOTSUP).
+    OSError
+        Any other failure (a folder missing, no permission, ...).
+    """
+    import ctypes
+
+    if _RENAMEAT2 is None:
+        raise ExchangeUnavailable(errno.ENOSYS, "renameat2 is not available here")
+    if _RENAMEAT2(os.fsencode(a), os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return
+    err = ctypes.get_errno()
+    if err in _NO_EXCHANGE_ERRNOS:
+        raise ExchangeUnavailable(err, f"renameat2(RENAME_EXCHANGE): {os.strerror(err)}")
+    raise OSError(err, os.strerror(err), os.fspath(a), None, os.fspath(b))
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def _stage_path(out: Path, rand: str | None = None) -> Path:
+    rand = rand if rand is not None else "".join(secrets.choice(_STAGE_CHARS) for _ in range(8))
+    return out.parent / f".{out.name}.{_STAGE_TAG}-{_host_tag()}-{os.getpid()}-{rand}"
+
+
+def _new_stage(out: Path) -> Path:
+    """Create an empty staging folder beside ``out``: mode of ``out`` if it exists, else
+    ``0o777`` less the umask (not ``mkdtemp``'s ``0o700``: the stage becomes ``out``)."""
+    for _ in range(100):
+        stage = _stage_path(out)
+        try:
+            os.mkdir(stage, 0o777)
+        except FileExistsError:
+            continue
+        with contextlib.suppress(OSError):
+            if out.is_dir():
+                os.chmod(stage, stat.S_IMODE(os.stat(out).st_mode))
+        return stage
+    raise FileExistsError(f"no free staging folder name next to {out}")
+
+
+def commit_folder(stage: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+    """Make the complete folder ``stage`` the folder ``out`` in one atomic step.
+
+    ``out`` missing: :func:`os.rename` (atomic). ``out`` there: :func:`exchange_folders`
+    swaps the two, and the old contents, now at ``stage``, are removed. A kill at any moment
+    leaves ``out`` entirely old or entirely new; what it leaves at ``stage`` (new files not yet
+    switched in, or old ones not yet removed) is a staging folder that
+    :func:`remove_stale_stages` removes.
+
+    Where RENAME_EXCHANGE is unavailable (not Linux, kernel < 3.15, a file system without it:
+    ENOSYS/EINVAL/ENOTSUP) two renames are used: ``out`` -> ``.<name>.evride-stage-…-old_…``,
+    then ``stage`` -> ``out``. **That fallback has a window** between the two renames in which
+    ``out`` does not exist; a kill there leaves the old folder set aside under that hidden
+    name, and the next run's :func:`remove_stale_stages` renames it back to ``out`` (so ``out``
+    is again entirely the old result). Readers during the window see no ``out``.
+    """
+    stage, out = Path(stage), Path(out)
+    if not os.path.lexists(out):
+        try:
+            os.rename(stage, out)  # onto a missing (or, on POSIX, empty) folder: atomic
+            _fsync_dir(out.parent)
+            return out
+        except OSError as exc:
+            if exc.errno not in (errno.EEXIST, errno.ENOTEMPTY):
+                raise  # else made meanwhile: swap with it below
+    try:
+        exchange_folders(stage, out)
+        old = stage
+    except ExchangeUnavailable:
+        old = _stage_path(out, _ASIDE_PREFIX + "".join(
+            secrets.choice(_STAGE_CHARS) for _ in range(8 - len(_ASIDE_PREFIX))))
+        os.rename(out, old)
+        # --- window: no ``out`` until the next rename (see the docstring) ---
+        os.rename(stage, out)
+    _fsync_dir(out.parent)
+    shutil.rmtree(old, ignore_errors=True)
+    return out
+
+
+@contextlib.contextmanager
+def staged_folder(out_dir: str | os.PathLike[str]) -> Iterator[Path]:
+    """Write a result folder as a whole: yield an empty staging folder, commit it on success.
+
+    Everything of the run goes into the yielded folder ``.<name>.evride-stage-<host>-<pid>-…``
+    beside ``out_dir``; when the ``with`` block ends without an exception it *becomes*
+    ``out_dir`` in one atomic step (:func:`commit_folder`), replacing what was there, so a
+    kill at any point leaves ``out_dir`` entirely the previous result or entirely this one.
+    On an exception the staging folder is removed and ``out_dir`` is left as it was.
+    Staging folders of killed earlier runs are removed first (:func:`remove_stale_stages`).
+    A symbolic link ``out_dir`` is followed (its target is replaced, the link kept).
+    """
+    out = Path(out_dir)
+    if out.is_symlink():
+        out = Path(os.path.realpath(out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_stages(out)
+    stage = _new_stage(out)
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    try:
+        commit_folder(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+
+
+#: Suffix of the work folder of a resumable run (see :func:`resumable_folder`).
+WORK_SUFFIX = ".checkpoint"
+
+
+def work_folder(out_dir: str | os.PathLike[str]) -> Path:
+    """The stable work folder ``<out>.checkpoint`` of a resumable run writing ``out_dir``."""
+    out = Path(out_dir)
+    return out.with_name(out.name + WORK_SUFFIX)
+
+
+def resume_folder(path: str | os.PathLike[str]) -> Path:
+    """Where a ``--resume DIR`` finds its checkpoints: ``DIR.checkpoint`` when an
+    interrupted run left it, else ``DIR`` (a finished run's folder)."""
+    work = work_folder(path)
+    return work if work.is_dir() else Path(path)
+
+
+@contextlib.contextmanager
+def resumable_folder(out_dir: str | os.PathLike[str], *, resume: bool) -> Iterator[Path]:
+    """The whole-folder commit of a run whose checkpoints must survive a kill.
+
+    Yields the work folder ``<out>.checkpoint`` (a stable name, never removed as stale): the
+    run writes its checkpoints *and* its results there. On success the work folder becomes
+    ``out_dir`` in one atomic step (renamed to a staging name, then :func:`commit_folder`),
+    so ``out_dir`` is always entirely one finished run. Interrupted (Ctrl-C, SIGKILL, a
+    crash), the work folder stays and ``out_dir`` is untouched; a resume uses it.
+
+    With ``resume``: an existing work folder (an interrupted run) is used as it is, else it
+    starts as a copy of ``out_dir`` (a finished run's checkpoints; files this run does not
+    rewrite are kept). Without: any work folder is discarded and the run starts empty. On a
+    user error (:class:`~evride.errors.EvrideError`) a work folder this call made is removed.
+    """
+    from .errors import EvrideError
+
+    out = Path(out_dir)
+    if out.is_symlink():
+        out = Path(os.path.realpath(out))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_stages(out)
+    work = work_folder(out)
+    made = False
+    if not (resume and work.is_dir()):
+        if os.path.lexists(work):
+            shutil.rmtree(work)
+        tmp = _new_stage(out)
+        if resume and out.is_dir():
+            shutil.copytree(out, tmp, symlinks=True, dirs_exist_ok=True)
+        os.rename(tmp, work)  # a kill mid-copy leaves a stale stage, never half a work folder
+        made = True
+    try:
+        yield work
+    except EvrideError:
+        if made:
+            shutil.rmtree(work, ignore_errors=True)
+        raise
+    stage = _new_stage(out)
+    os.rename(work, stage)  # from here a kill leaves out_dir old and the stage stale
+    try:
+        commit_folder(stage, out)
+    except BaseException:
+        os.rename(stage, work)
+        raise

@@ -13,9 +13,12 @@ With ``ablation="degradation"`` each cycle also gets the GA runs of the degradat
 (:mod:`evride.ablation`): full and ride-only (w4 = w5 = 0) objective, several GA seeds, same
 road, each checkpointed in ``out_dir/<cycle>/ga/ablation/<variant>_seed<k>/``.
 
-Everything is written into a staging folder and moved into ``out_dir`` only when the whole study
-is done (only the GA checkpoints live in ``out_dir`` during the run, so an interrupted study can
-resume). Table 5 and the figures are drawn from the saved files by
+Everything is written into a staging folder that replaces ``out_dir`` as a whole, in one atomic
+step, only when the study is done (:func:`evride.io.staged_folder`; only the GA checkpoints live
+in ``out_dir`` during the run, so an interrupted study can resume; they are carried into the new
+folder). ``evride reproduce`` runs the study in the work folder ``<out>.checkpoint``
+(:func:`evride.io.resumable_folder`), so even the checkpoints never mix into a finished ``out``.
+Table 5 and the figures are drawn from the saved files by
 :func:`evride.report.write_outputs`, the same code ``evride report DIR`` runs.
 """
 
@@ -32,7 +35,7 @@ import numpy as np
 
 from ._version import __version__, versions
 from .errors import ParameterError
-from .io import atomic_write_json, staged_dir
+from .io import atomic_write_json, staged_folder
 from .params import Parameters
 
 __all__ = ["QUICK_GENERATIONS", "QUICK_POPULATION", "RIDE_COLUMNS", "RIDE_OUTPUT_DT_S",
@@ -158,6 +161,16 @@ def _resume_dir(ga_dir: Path) -> Path | None:
     from .optimize.checkpoint import CHECKPOINT_NAME
 
     return ga_dir if (ga_dir / CHECKPOINT_NAME).is_file() else None
+
+
+def _carry_checkpoints(out: Path, stage: Path) -> None:
+    """Copy the GA checkpoint folders ``out/*/ga`` into ``stage`` (the folder replacing
+    ``out``), so a later run with the same settings still resumes from them."""
+    import shutil
+
+    for ga in sorted(out.glob("*/ga")):
+        if ga.is_dir() and not ga.is_symlink():
+            shutil.copytree(ga, stage / ga.relative_to(out), dirs_exist_ok=True)
 
 
 def _optimise(evaluator: Any, params: Parameters, *, ga_seed: int, ga_dir: Path, label: str,
@@ -403,7 +416,7 @@ def run_study(params: Parameters, *, out_dir: str | Path,
             "results": {},
         }
     optimizations: dict[str, Any] = {}
-    with staged_dir(out) as stage:
+    with staged_folder(out) as stage:
         for name, cyc in loaded.items():
             res, optimizations[name], summary["wall_time_s"][name], abl = \
                 _run_cycle(name, cyc, params, ride_params, seed=int(seed),
@@ -421,6 +434,7 @@ def run_study(params: Parameters, *, out_dir: str | Path,
                 executor=executor)
             summary["wall_time_s"]["robustness_s"] = time.perf_counter() - t_rob
         summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
+        _carry_checkpoints(out, stage)
         atomic_write_json(stage / "summary.json", summary)
         t_fig = time.perf_counter()
         files = write_outputs(stage)

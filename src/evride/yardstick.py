@@ -406,11 +406,11 @@ def _num(v: Any) -> float | None:
 
 def write_yardstick_outputs(result: YardstickResult, out_dir: Any,
                             extra: Mapping[str, Any] | None = None) -> list[str]:
-    """yardstick.csv, yardstick.json and yardstick.png into ``out_dir`` (staged folder)."""
-    from .io import atomic_write_json, atomic_write_text, staged_dir
+    """yardstick.csv, yardstick.json and yardstick.png: ``out_dir`` written as a whole."""
+    from .io import atomic_write_json, atomic_write_text, staged_folder
     from .plots import plot_yardstick, save_figure
 
-    with staged_dir(out_dir) as stage:
+    with staged_folder(out_dir) as stage:  # replaces out_dir as a whole
         atomic_write_text(stage / "yardstick.csv",
                           result.table.to_csv(index=False, float_format="%.10g"))
         save_figure(plot_yardstick(result), stage / "yardstick.png")

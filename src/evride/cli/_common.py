@@ -20,7 +20,8 @@ __all__ = [
     "add_quiet_option", "add_ride_options", "add_seed_option", "check_out_dir",
     "cycle_names", "dask_client_from_args", "envelope", "load_cycles", "nonnegative_int",
     "params_from_args", "positive_float", "positive_int", "print_envelope", "print_json",
-    "print_table", "recording_run_args", "restore_run_args", "result_entry", "save_run_args",
+    "print_table", "recording_run_args", "restore_run_args", "result_entry", "result_folder",
+    "save_run_args",
     "unit_float",
 ]
 
@@ -101,6 +102,28 @@ def check_out_dir(path: str | os.PathLike[str] | None, *, option: str = "--out",
 
         remove_stale_stages(p)
     return p
+
+
+@contextlib.contextmanager
+def result_folder(out: str | os.PathLike[str] | None, resume: str | os.PathLike[str] | None = None,
+                  *, auto_resume: bool = False) -> Iterator[tuple[Path | None, Path | None]]:
+    """Around a resumable run writing ``out``: yield ``(work, resume_from)``.
+
+    The run writes checkpoints and results into ``work``, the folder ``OUT.checkpoint``
+    (:func:`evride.io.resumable_folder`): it replaces ``out`` as a whole, in one atomic step,
+    when the run ends without an exception, and stays for a resume when it is interrupted.
+    ``resume_from`` is where ``--resume`` finds the checkpoints: ``work`` when resuming into
+    ``out`` itself, else :func:`evride.io.resume_folder` of ``resume``. ``auto_resume``: the
+    run picks up checkpoints without ``--resume`` (sweep). No ``out``: ``(None, ...)``.
+    """
+    from ..io import resumable_folder, resume_folder
+
+    if out is None:
+        yield None, None if resume is None else resume_folder(resume)
+        return
+    same = resume is not None and Path(resume).absolute() == Path(out).absolute()
+    with resumable_folder(out, resume=same or auto_resume) as work:
+        yield work, work if same else (None if resume is None else resume_folder(resume))
 
 
 def positive_float(text: str) -> float:
@@ -373,7 +396,9 @@ def restore_run_args(args: argparse.Namespace, command: str, keys: tuple[str, ..
     resume = getattr(args, "resume", None)
     if resume is None:
         return
-    path = Path(resume) / RUN_ARGS_NAME
+    from ..io import resume_folder
+
+    path = resume_folder(resume) / RUN_ARGS_NAME  # OUT.checkpoint of an interrupted run
     if not path.is_file():
         return
     try:

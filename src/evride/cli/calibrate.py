@@ -20,6 +20,7 @@ from ._common import (
     print_envelope,
     recording_run_args,
     restore_run_args,
+    result_folder,
 )
 
 #: the arguments that define a run (stored in OUT/run_args.json; --resume DIR reads them back)
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from ._common import check_out_dir
 
     out = args.out if args.out is not None else args.resume
-    check_out_dir(out, staged=False)  # a bad --out fails before any work
+    check_out_dir(out)  # a bad --out fails before any work (OUT.checkpoint beside it)
     restore_run_args(args, "calibrate", RUN_KEYS)
     if args.targets is None:
         raise ParameterError("the following arguments are required: --targets")
@@ -90,13 +91,15 @@ def run(args: argparse.Namespace) -> int:
     if args.joint_only:
         tset = dataclasses.replace(tset, fit=dataclasses.replace(tset.fit, groups=False))
     progress = make_calibration_progress(False if (args.quiet or args.json) else None)
-    with recording_run_args(out, "calibrate", args, RUN_KEYS):  # for --resume DIR
-        result = calibrate(tset, params, cycles, seed=args.seed, out_dir=out,
-                           resume=args.resume, progress=progress)
-    summary = result.to_dict()
-    summary["out"] = None if out is None else str(out)
-    if out is not None:
-        write_outputs(result, out, summary)
+    # OUT.checkpoint (the memo) during the run, then OUT as a whole (result_folder)
+    with result_folder(out, args.resume) as (work, resume_from):
+        with recording_run_args(work, "calibrate", args, RUN_KEYS):  # for --resume DIR
+            result = calibrate(tset, params, cycles, seed=args.seed, out_dir=work,
+                               resume=resume_from, progress=progress)
+        summary = result.to_dict()
+        summary["out"] = None if out is None else str(out)
+        if work is not None:
+            write_outputs(result, work, summary)
     if args.json:
         per_cycle: dict[str, dict[str, object]] = {c: {} for c in cycles}
         for row in summary.get("table", []):

@@ -70,9 +70,9 @@ def run(args: argparse.Namespace) -> int:
                 print(f"evride drive: warning: {line}", file=sys.stderr)
 
     if args.out is not None:
-        from ..io import atomic_write_json, safe_name, staged_dir
+        from ..io import atomic_write_json, safe_name, staged_folder
 
-        with staged_dir(args.out) as stage:
+        with staged_folder(args.out) as stage:
             for name, res in results.items():
                 stem = safe_name(name)
                 res.to_dataframe().to_csv(stage / f"{stem}_timeseries.csv", index=False)

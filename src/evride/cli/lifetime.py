@@ -223,10 +223,10 @@ def _write(out: Any, summary: dict[str, Any], results: dict[str, dict[float, Any
            params: Any) -> None:
     import pandas as pd
 
-    from ..io import atomic_write_json, staged_dir
+    from ..io import atomic_write_json, staged_folder
     from ..plots import save_figure
 
-    with staged_dir(out) as stage:
+    with staged_folder(out) as stage:
         df = pd.DataFrame.from_records(summary["results"])
         df = df[[c for c in CSV_COLUMNS if c in df.columns]]
         df.to_csv(stage / "lifetime.csv", index=False, float_format="%.10g")

@@ -22,6 +22,7 @@ from ._common import (
     print_envelope,
     recording_run_args,
     restore_run_args,
+    result_folder,
 )
 
 #: rows of the non-optimised vs optimised table (paper Table 5 rows first; labels and units
@@ -69,7 +70,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 def run(args: argparse.Namespace) -> int:
     """Run ``evride optimize``."""
     from ._common import check_out_dir
-    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
+    check_out_dir(args.out)  # a bad --out fails before any work (OUT.checkpoint beside it)
     from ..optimize import StudyEvaluator, optimize_controller
 
     restore_run_args(args, "optimize", RUN_KEYS, phrase="{key}: checkpoint {stored} vs now {given}")
@@ -84,9 +85,11 @@ def run(args: argparse.Namespace) -> int:
 
             executor = DaskExecutor(evaluator, client=client)
         try:
-            with recording_run_args(out, "optimize", args, RUN_KEYS):  # for --resume DIR
+            # OUT.checkpoint during the run, then OUT as a whole (result_folder)
+            with result_folder(out, args.resume) as (work, resume_from), \
+                    recording_run_args(work, "optimize", args, RUN_KEYS):  # for --resume DIR
                 result = optimize_controller(
-                    evaluator, params, seed=args.seed, out_dir=out, resume=args.resume,
+                    evaluator, params, seed=args.seed, out_dir=work, resume=resume_from,
                     progress=False if (args.quiet or args.json) else None,
                     generations=args.generations, population=args.population,
                     executor=executor,

@@ -23,6 +23,7 @@ from ._common import (
     print_envelope,
     recording_run_args,
     restore_run_args,
+    result_folder,
 )
 
 #: the arguments that define a run (stored in OUT/run_args.json; --resume DIR reads them back)
@@ -90,8 +91,9 @@ def _load_eq16(path: Path, evaluator: Any) -> Any:
 def run(args: argparse.Namespace) -> int:
     """Run ``evride pareto``."""
     from ._common import check_out_dir
-    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
+    check_out_dir(args.out)  # a bad --out fails before any work (OUT.checkpoint beside it)
     from ..errors import ParameterError
+    from ..io import resume_folder
     from ..optimize import StudyEvaluator, optimize_controller
     from ..optimize.pareto import (
         DEFAULT_OBJECTIVES,
@@ -102,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
         write_pareto_outputs,
     )
 
-    if args.resume is not None and not Path(args.resume).exists():
+    if args.resume is not None and not resume_folder(args.resume).exists():
         raise ParameterError(f"--resume {args.resume!r}: no such folder")
     restore_run_args(args, "pareto", RUN_KEYS, phrase="{key}: checkpoint {stored} vs now {given}")
     objectives = check_objectives(args.objectives if args.objectives else DEFAULT_OBJECTIVES)
@@ -114,37 +116,40 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out is not None else (
         Path(args.resume) if args.resume is not None else None)
     quiet = args.quiet or args.json
-    with dask_client_from_args(args) as client:
-        executor = None
-        if client is not None:
-            from ..optimize.distributed import DaskExecutor
+    # OUT.checkpoint during the run, then OUT as a whole (result_folder)
+    with result_folder(out, args.resume) as (work, resume_from):
+        with dask_client_from_args(args) as client:
+            executor = None
+            if client is not None:
+                from ..optimize.distributed import DaskExecutor
 
-            executor = DaskExecutor(evaluator, client=client)
-        try:
-            with recording_run_args(out, "pareto", args, RUN_KEYS):  # --resume DIR
-                result = pareto_tune(
-                    evaluator, params, objectives=objectives, algorithm=algorithm, seed=args.seed,
-                    generations=args.generations, population=args.population, out_dir=out,
-                    resume=args.resume, progress=False if quiet else None, executor=executor)
-                if eq16 is None and not args.no_eq16:
-                    eq_dir = None if out is None else out / "eq16"
-                    has_ckpt = eq_dir is not None and (eq_dir / "checkpoint.json").is_file()
-                    resume = eq_dir if has_ckpt else None
-                    eq16 = optimize_controller(
-                        evaluator, params, seed=args.seed, out_dir=eq_dir, resume=resume,
-                        progress=False if quiet else None,
-                        generations=args.generations,
-                        population=args.population, executor=executor)
-        finally:
-            if executor is not None:
-                executor.close()
-    markers = pareto_markers(evaluator, params, result, eq16=eq16)
-    extra = {"cycle": cycle.name, "duration_s": float(cycle.time_s[-1] - cycle.time_s[0]),
-             "eq16_source": None if eq16 is None else (
-                 str(args.eq16) if args.eq16 is not None else "eq16/ (GA, same budget)")}
-    files: list[Any] = []
-    if out is not None:
-        files = write_pareto_outputs(result, markers, out, extra=extra)
+                executor = DaskExecutor(evaluator, client=client)
+            try:
+                with recording_run_args(work, "pareto", args, RUN_KEYS):  # --resume DIR
+                    result = pareto_tune(
+                        evaluator, params, objectives=objectives, algorithm=algorithm,
+                        seed=args.seed, generations=args.generations,
+                        population=args.population, out_dir=work,
+                        resume=resume_from, progress=False if quiet else None, executor=executor)
+                    if eq16 is None and not args.no_eq16:
+                        eq_dir = None if work is None else work / "eq16"
+                        has_ckpt = eq_dir is not None and (eq_dir / "checkpoint.json").is_file()
+                        resume = eq_dir if has_ckpt else None
+                        eq16 = optimize_controller(
+                            evaluator, params, seed=args.seed, out_dir=eq_dir, resume=resume,
+                            progress=False if quiet else None,
+                            generations=args.generations,
+                            population=args.population, executor=executor)
+            finally:
+                if executor is not None:
+                    executor.close()
+        markers = pareto_markers(evaluator, params, result, eq16=eq16)
+        extra = {"cycle": cycle.name, "duration_s": float(cycle.time_s[-1] - cycle.time_s[0]),
+                 "eq16_source": None if eq16 is None else (
+                     str(args.eq16) if args.eq16 is not None else "eq16/ (GA, same budget)")}
+        files: list[Any] = []
+        if work is not None:
+            files = write_pareto_outputs(result, markers, work, extra=extra)
     s = result.summary()
     if args.json:
         results = [{"cycle": cycle.name, "controller": key,

@@ -30,7 +30,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 def run(args: argparse.Namespace) -> int:
     """Rebuild the outputs; print the list of files written."""
     from ..report_html import write_folder_report
+    from ._common import check_out_dir
 
+    # DIR is read and written: a bad one fails before any work. report adds files INTO an
+    # existing results folder, so each is written atomically on its own (evride.io.staged_dir:
+    # staged, then os.replace per file) rather than replacing the folder as a whole
+    check_out_dir(args.dir, option="DIR", staged=False)
     t0 = time.perf_counter()
     kind, files = write_folder_report(args.dir, figures=not args.no_figures)
     for f in files:

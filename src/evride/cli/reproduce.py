@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import sys
 import time
@@ -73,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from ._common import check_out_dir
     check_out_dir(args.out)  # a bad --out fails before any work
     from ..errors import ParameterError
+    from ..io import resumable_folder
     from ..study import run_study
 
     t0 = time.perf_counter()
@@ -101,11 +103,15 @@ def run(args: argparse.Namespace) -> int:
                 def executor(ev):  # type: ignore[no-untyped-def]  # one executor per cycle
                     return DaskExecutor(ev, client=client)
 
-            result = run_study(params, out_dir=args.out, cycles=names, seed=args.seed,
-                               quick=args.quick, progress=not args.quiet, executor=executor,
-                               ablation=args.ablation,
-                               ablation_seeds=args.ablation_seeds or 3,
-                               robustness=args.robustness, tune_on=args.tune_on)
+            # the study runs in OUT.checkpoint (GA checkpoints survive a kill there) and
+            # replaces OUT as a whole when done: OUT is always one finished study
+            with resumable_folder(args.out, resume=True) as work:
+                result = run_study(params, out_dir=work, cycles=names, seed=args.seed,
+                                   quick=args.quick, progress=not args.quiet,
+                                   executor=executor, ablation=args.ablation,
+                                   ablation_seeds=args.ablation_seeds or 3,
+                                   robustness=args.robustness, tune_on=args.tune_on)
+            result = dataclasses.replace(result, out_dir=Path(args.out))
     finally:
         if handler is not None:
             logging.getLogger("evride.study").removeHandler(handler)

@@ -20,6 +20,7 @@ from ._common import (
     positive_float,
     positive_int,
     print_envelope,
+    result_folder,
 )
 
 
@@ -59,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 def run(args: argparse.Namespace) -> int:
     """Run ``evride sensitivity``."""
     from ._common import check_out_dir
-    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
+    check_out_dir(args.out)  # a bad --out fails before any work (OUT.checkpoint beside it)
     from ..errors import ParameterError
     from ..optimize import StudyEvaluator
     from ..sensitivity import sensitivity_analysis
@@ -78,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
     (cycle,) = load_cycles(args)
     evaluator = StudyEvaluator(cycle, params, seed=args.seed)
     out = args.out if args.out is not None else args.resume
-    with dask_client_from_args(args) as client:
+    # the memo in OUT.checkpoint during the run, then OUT as a whole (result_folder)
+    with result_folder(out, auto_resume=args.resume is not None) as (work, _), \
+            dask_client_from_args(args) as client:
         executor = None
         if client is not None:
             from ..optimize.distributed import DaskExecutor
@@ -87,15 +90,15 @@ def run(args: argparse.Namespace) -> int:
         try:
             result = sensitivity_analysis(
                 evaluator, params, method=args.method, n_samples=args.samples, seed=args.seed,
-                batch_size=args.batch_size, executor=executor, out_dir=out,
+                batch_size=args.batch_size, executor=executor, out_dir=work,
                 resume=args.resume is not None,
                 progress=False if (args.quiet or args.json) else None,
             )
         finally:
             if executor is not None:
                 executor.close()
-    if out is not None:
-        result.save(out)
+        if work is not None:
+            result.save(work)
     if args.json:
         d = result.to_dict()
         print_envelope(

@@ -114,9 +114,9 @@ def run(args: argparse.Namespace) -> int:
 
     n_files = 0
     if args.out is not None:
-        from ..io import atomic_write_json, staged_dir
+        from ..io import atomic_write_json, staged_folder
 
-        with staged_dir(args.out) as stage:
+        with staged_folder(args.out) as stage:
             for cycle, ctrl, simulation, result, metrics in entries:
                 stem = f"{safe_name(cycle.name)}_{ctrl}"
                 df = result.to_dataframe("ride")

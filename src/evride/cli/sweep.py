@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any, TextIO
 
-from ._common import add_dask_options, dask_client_from_args
+from ._common import add_dask_options, dask_client_from_args, result_folder
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -63,15 +63,18 @@ def _duration(s: float) -> str:
 def run(args: argparse.Namespace) -> int:
     """Load the sweep, run the missing points, print a summary."""
     from ._common import check_out_dir
-    check_out_dir(args.out, staged=False)  # a bad --out fails before any work
+    check_out_dir(args.out)  # a bad --out fails before any work (OUT.checkpoint beside it)
     from ..sweep import load_sweep, run_sweep
 
     spec = load_sweep(args.config)
     out = args.out if args.out is not None else Path(f"sweep-{args.config.stem}")
     progress = None if args.quiet or not sys.stderr.isatty() else _Progress(sys.stderr)
     try:
-        with dask_client_from_args(args) as client:
-            result = run_sweep(spec, out, client=client, progress=progress)
+        # points computed so far persist in OUT.checkpoint; OUT is replaced as a whole
+        with result_folder(out, auto_resume=True) as (work, _), \
+                dask_client_from_args(args) as client:
+            result = run_sweep(spec, work, client=client, progress=progress)
+        result.out_dir = Path(out)
     finally:
         if progress is not None:
             progress.close()
