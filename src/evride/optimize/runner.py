@@ -14,7 +14,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -389,9 +389,53 @@ def optimize_controller(
     Stall: the run stops early when the best J improved by at most ``stall_tolerance``
     (relative) over the last ``stall_generations`` generations.
     """
-    from pymoo.core.population import Population
-    from pymoo.core.termination import NoTermination
+    n_gen, pop_size, seed, lo, hi, default = _checked_inputs(evaluator, params, seed,
+                                                             generations, population)
+    settings = _settings(evaluator, params, pop_size, n_gen, seed, lo, hi, default)
+    fingerprint = _fingerprint(settings)
+    ckpt = _load_resume(resume, settings, fingerprint, lo, hi, pop_size)
+    out_path = Path(out_dir) if out_dir is not None else (Path(resume) if resume else None)
 
+    own_executor = executor is None
+    exe: Executor = InProcessExecutor(evaluator) if executor is None else executor
+    reporter = make_progress(progress, description=str(settings["cycle"] or "optimising"))
+    try:
+        ref, ref_metrics, ref_terms = _reference(exe, default, ckpt, reference, params)
+        problem = ControllerTuningProblem(exe, ref, params.objective, lo, hi)
+        algorithm = _setup_algorithm(problem, pop_size, default, params, seed)
+        state = _restore(algorithm, ckpt) if ckpt is not None else _LoopState()
+        save = None if out_path is None else _checkpoint_writer(
+            out_path, fingerprint=fingerprint, ref=ref, ref_metrics=ref_metrics,
+            settings=settings)
+        _generation_loop(algorithm, problem, state, n_gen=n_gen, params=params,
+                         certificate=bool(settings.get("certificate")), save=save,
+                         reporter=reporter, callback=callback)
+        result = _build_result(algorithm.pop, state.history, ref, ref_metrics, ref_terms,
+                               settings, seed, state.stop_reason or "generations")
+    finally:
+        reporter.close()
+        if own_executor:
+            exe.close()
+    if out_path is not None:
+        result.save(out_path)
+    return result
+
+
+@dataclass
+class _LoopState:
+    """Where the generation loop stands: what a checkpoint stores besides the population."""
+
+    history: list[dict[str, Any]] = field(default_factory=list)
+    gen: int = 0
+    n_evals: int = 0
+    elapsed: float = 0.0
+    stop_reason: str | None = None
+
+
+def _checked_inputs(evaluator: GeneEvaluator, params: Parameters, seed: Any,
+                    generations: int | None, population: int | None
+                    ) -> tuple[int, int, int, np.ndarray, np.ndarray, np.ndarray]:
+    """Validated budget, population, seed, gene bounds and non-optimised genes."""
     opt = params.optimizer
     n_gen = _check_int("generations", opt.generations if generations is None else generations, 1)
     pop_size = _check_int("population", opt.population_size if population is None else population,
@@ -404,114 +448,153 @@ def optimize_controller(
             f"non-optimised genes {default.tolist()} must lie inside the gene bounds "
             f"[{lo.tolist()}, {hi.tolist()}]"
         )
-    settings = _settings(evaluator, params, pop_size, n_gen, seed, lo, hi, default)
-    fingerprint = _fingerprint(settings)
+    return n_gen, pop_size, seed, lo, hi, default
 
-    ckpt: Checkpoint | None = None
-    if resume is not None:
-        ckpt = Checkpoint.load(resume)
-        if ckpt.fingerprint != fingerprint:
-            raise ParameterError(_mismatch_message(ckpt.settings, settings, str(resume)))
-        ckpt.check_against(resume, lo, hi, pop_size)
-    out_path = Path(out_dir) if out_dir is not None else (Path(resume) if resume else None)
 
-    own_executor = executor is None
-    exe: Executor = InProcessExecutor(evaluator) if executor is None else executor
-    reporter = make_progress(progress, description=str(settings["cycle"] or "optimising"))
-    try:
-        if ckpt is not None:
-            ref = ObjectiveReference.from_dict(ckpt.reference)
-            ref_metrics = dict(ckpt.reference_metrics)
-        else:
-            ref_raw = exe.evaluate(default[None, :])
-            if bool(np.atleast_1d(ref_raw.get("certificate_rejected", False))[0]):
-                raise ParameterError(
-                    "the non-optimised controller is not admissible by the stability "
-                    "certificate (spectral radius "
-                    f"{float(np.atleast_1d(ref_raw['certificate_spectral_radius'])[0]):.4f}, loop "
-                    f"gain {float(np.atleast_1d(ref_raw['certificate_loop_gain'])[0]):.3f}); "
-                    "change the fuzzy scales or set optimizer.certificate = false")
-            ref = reference if reference is not None else ObjectiveReference.from_metrics(ref_raw)
-            ref_metrics = _scalar_dict(ref_raw)
-        ref_terms = _scalar_dict(objective_terms(ref_metrics, ref, params.objective))
-        ref_metrics["objective"] = ref_terms["J"]
+def _load_resume(resume: str | os.PathLike[str] | None, settings: Mapping[str, Any],
+                 fingerprint: str, lo: np.ndarray, hi: np.ndarray,
+                 pop_size: int) -> Checkpoint | None:
+    """The checkpoint to resume from (None for a fresh run), refused when its settings differ."""
+    if resume is None:
+        return None
+    ckpt = Checkpoint.load(resume)
+    if ckpt.fingerprint != fingerprint:
+        raise ParameterError(_mismatch_message(ckpt.settings, settings, str(resume)))
+    ckpt.check_against(resume, lo, hi, pop_size)
+    return ckpt
 
-        problem = ControllerTuningProblem(exe, ref, params.objective, lo, hi)
-        algorithm = _make_algorithm(pop_size, default, params)
-        algorithm.setup(problem, seed=seed, termination=NoTermination(), verbose=False)
 
-        history: list[dict[str, Any]] = []
-        gen, n_evals, elapsed = 0, 0, 0.0
-        stop_reason: str | None = None
-        if ckpt is not None:
-            # Bring the fresh algorithm to the checkpointed state: the first ask() only draws the
-            # initial sample (discarded; the RNG state is overwritten below), tell() installs the
-            # saved survivors as the current population without evaluating them.
-            algorithm.ask()
-            pop = Population.new("X", ckpt.X)
-            pop.set("F", ckpt.F[:, None])
-            for k, v in ckpt.data.items():
-                pop.set(k, v)
-            algorithm.tell(infills=pop)
-            algorithm.random_state.bit_generator.state = ckpt.rng_state
-            algorithm.n_iter = ckpt.generation + 1
-            history = [dict(r) for r in ckpt.history]
-            gen, n_evals, elapsed = ckpt.generation, ckpt.n_evals, ckpt.elapsed_s
-            # A run stopped by the budget can be extended; one that stalled or ran dry cannot.
-            stop_reason = ckpt.stop_reason if ckpt.stop_reason != "generations" else None
+def _reference(exe: Executor, default: np.ndarray, ckpt: Checkpoint | None,
+               reference: ObjectiveReference | None, params: Parameters
+               ) -> tuple[ObjectiveReference, dict[str, Any], dict[str, Any]]:
+    """Normalisers, metrics and terms of the non-optimised controller (from the checkpoint)."""
+    if ckpt is not None:
+        ref = ObjectiveReference.from_dict(ckpt.reference)
+        ref_metrics = dict(ckpt.reference_metrics)
+    else:
+        ref_raw = exe.evaluate(default[None, :])
+        if bool(np.atleast_1d(ref_raw.get("certificate_rejected", False))[0]):
+            raise ParameterError(
+                "the non-optimised controller is not admissible by the stability "
+                "certificate (spectral radius "
+                f"{float(np.atleast_1d(ref_raw['certificate_spectral_radius'])[0]):.4f}, loop "
+                f"gain {float(np.atleast_1d(ref_raw['certificate_loop_gain'])[0]):.3f}); "
+                "change the fuzzy scales or set optimizer.certificate = false")
+        ref = reference if reference is not None else ObjectiveReference.from_metrics(ref_raw)
+        ref_metrics = _scalar_dict(ref_raw)
+    ref_terms = _scalar_dict(objective_terms(ref_metrics, ref, params.objective))
+    ref_metrics["objective"] = ref_terms["J"]
+    return ref, ref_metrics, ref_terms
 
-        reporter.start(n_gen, min(gen, n_gen))
-        while stop_reason is None and gen < n_gen:
-            t0 = time.perf_counter()
-            infills = algorithm.ask()
-            if infills is None or len(infills) == 0:
-                stop_reason = "no offspring"
-                break
-            algorithm.evaluator.eval(problem, infills)
-            algorithm.tell(infills=infills)
-            dt = time.perf_counter() - t0
-            gen += 1
-            n_evals += len(infills)
-            elapsed += dt
-            F = np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0]
-            record = GenerationRecord(generation=gen, best_J=float(F.min()),
-                                      mean_J=float(F.mean()), n_evals=n_evals,
-                                      elapsed_s=elapsed,
-                                      evals_per_s=len(infills) / dt if dt > 0 else math.inf)
-            row = record.as_dict()
-            if settings.get("certificate"):
-                rej = infills.get(METRIC_PREFIX + "certificate_rejected")
-                row[REJECTED_COLUMN] = int(np.sum(np.asarray(rej, dtype=float) > 0))
-            history.append(row)
-            if _stalled([r["best_J"] for r in history], opt.stall_generations,
-                        opt.stall_tolerance):
-                stop_reason = "stall"
-            elif gen >= n_gen:
-                stop_reason = "generations"
-            if out_path is not None:
-                Checkpoint(
-                    fingerprint=fingerprint, generation=gen, n_evals=n_evals, elapsed_s=elapsed,
-                    rng_state=algorithm.random_state.bit_generator.state,
-                    X=np.asarray(algorithm.pop.get("X"), dtype=float), F=F,
-                    data=_extras(algorithm.pop), history=history,
-                    reference=ref.to_dict(), reference_metrics=ref_metrics,
-                    settings=settings, stop_reason=stop_reason,
-                ).save(out_path)
-            reporter.update(record)
-            if callback is not None:
-                callback(record)
-        if stop_reason is None:
-            stop_reason = "generations"
 
-        result = _build_result(algorithm.pop, history, ref, ref_metrics, ref_terms, settings,
-                               seed, stop_reason)
-    finally:
-        reporter.close()
-        if own_executor:
-            exe.close()
-    if out_path is not None:
-        result.save(out_path)
-    return result
+def _setup_algorithm(problem: ControllerTuningProblem, pop_size: int, default: np.ndarray,
+                     params: Parameters, seed: int) -> Any:
+    """pymoo's GA set up on ``problem``, driven by ask/tell (no termination of its own)."""
+    from pymoo.core.termination import NoTermination
+
+    algorithm = _make_algorithm(pop_size, default, params)
+    algorithm.setup(problem, seed=seed, termination=NoTermination(), verbose=False)
+    return algorithm
+
+
+def _restore(algorithm: Any, ckpt: Checkpoint) -> _LoopState:
+    """Bring a freshly set-up algorithm to the checkpointed state; return the loop state."""
+    from pymoo.core.population import Population
+
+    # The first ask() only draws the initial sample (discarded; the RNG state is overwritten
+    # below), tell() installs the saved survivors as the current population without evaluating
+    # them.
+    algorithm.ask()
+    pop = Population.new("X", ckpt.X)
+    pop.set("F", ckpt.F[:, None])
+    for k, v in ckpt.data.items():
+        pop.set(k, v)
+    algorithm.tell(infills=pop)
+    algorithm.random_state.bit_generator.state = ckpt.rng_state
+    algorithm.n_iter = ckpt.generation + 1
+    # A run stopped by the budget can be extended; one that stalled or ran dry cannot.
+    return _LoopState(history=[dict(r) for r in ckpt.history], gen=ckpt.generation,
+                      n_evals=ckpt.n_evals, elapsed=ckpt.elapsed_s,
+                      stop_reason=ckpt.stop_reason if ckpt.stop_reason != "generations"
+                      else None)
+
+
+def _generation_loop(algorithm: Any, problem: ControllerTuningProblem, state: _LoopState, *,
+                     n_gen: int, params: Parameters, certificate: bool,
+                     save: Callable[[Any, _LoopState], None] | None,
+                     reporter: ProgressReporter,
+                     callback: Callable[[GenerationRecord], None] | None) -> None:
+    """Run generations until the budget, a stall or an empty offspring; updates ``state``."""
+    opt = params.optimizer
+    reporter.start(n_gen, min(state.gen, n_gen))
+    while state.stop_reason is None and state.gen < n_gen:
+        record = _run_generation(algorithm, problem, state, certificate)
+        if record is None:
+            break
+        state.stop_reason = _stop_reason(state, n_gen, opt.stall_generations,
+                                         opt.stall_tolerance)
+        if save is not None:
+            save(algorithm, state)
+        reporter.update(record)
+        if callback is not None:
+            callback(record)
+
+
+def _run_generation(algorithm: Any, problem: ControllerTuningProblem, state: _LoopState,
+                    certificate: bool) -> GenerationRecord | None:
+    """One ask/evaluate/tell step recorded in ``state``; None when pymoo gives no offspring."""
+    t0 = time.perf_counter()
+    infills = algorithm.ask()
+    if infills is None or len(infills) == 0:
+        state.stop_reason = "no offspring"
+        return None
+    algorithm.evaluator.eval(problem, infills)
+    algorithm.tell(infills=infills)
+    dt = time.perf_counter() - t0
+    state.gen += 1
+    state.n_evals += len(infills)
+    state.elapsed += dt
+    F = np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0]
+    record = GenerationRecord(generation=state.gen, best_J=float(F.min()),
+                              mean_J=float(F.mean()), n_evals=state.n_evals,
+                              elapsed_s=state.elapsed,
+                              evals_per_s=len(infills) / dt if dt > 0 else math.inf)
+    row = record.as_dict()
+    if certificate:
+        rej = infills.get(METRIC_PREFIX + "certificate_rejected")
+        row[REJECTED_COLUMN] = int(np.sum(np.asarray(rej, dtype=float) > 0))
+    state.history.append(row)
+    return record
+
+
+def _stop_reason(state: _LoopState, n_gen: int, stall_generations: int,
+                 stall_tolerance: float) -> str | None:
+    """``"stall"``, ``"generations"`` (budget reached) or None (go on) after a generation."""
+    if _stalled([r["best_J"] for r in state.history], stall_generations, stall_tolerance):
+        return "stall"
+    if state.gen >= n_gen:
+        return "generations"
+    return None
+
+
+def _checkpoint_writer(out_path: Path, *, fingerprint: str, ref: ObjectiveReference,
+                       ref_metrics: dict[str, Any], settings: dict[str, Any]
+                       ) -> Callable[[Any, _LoopState], None]:
+    """A function writing ``out_path/checkpoint.json`` from the algorithm and the loop state."""
+
+    def save(algorithm: Any, state: _LoopState) -> None:
+        """Write the checkpoint of the generation just completed."""
+        Checkpoint(
+            fingerprint=fingerprint, generation=state.gen, n_evals=state.n_evals,
+            elapsed_s=state.elapsed, rng_state=algorithm.random_state.bit_generator.state,
+            X=np.asarray(algorithm.pop.get("X"), dtype=float),
+            F=np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0],
+            data=_extras(algorithm.pop), history=state.history,
+            reference=ref.to_dict(), reference_metrics=ref_metrics,
+            settings=settings, stop_reason=state.stop_reason,
+        ).save(out_path)
+
+    return save
 
 
 def _build_result(pop: Any, history: list[dict[str, Any]], ref: ObjectiveReference,
