@@ -52,7 +52,10 @@ def _resume_error(folder: Path, capsys: pytest.CaptureFixture[str]) -> str:
     lines = cap.err.strip().splitlines()
     assert len(lines) == 1, cap.err
     assert "Traceback" not in cap.err
-    assert f"checkpoint {str(folder / CHECKPOINT_NAME)!r}" in lines[0]
+    # --resume OUT continues in the work folder OUT.checkpoint (a copy of a finished OUT;
+    # evride.io.resumable_folder), so the message names the checkpoint there.
+    work = folder.with_name(folder.name + ".checkpoint")
+    assert f"checkpoint {str(work / CHECKPOINT_NAME)!r}" in lines[0], lines[0]
     return lines[0]
 
 
