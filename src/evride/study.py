@@ -357,9 +357,50 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     settings (another seed, ``quick``, parameters) is replaced by a fresh GA. The same holds for
     each ablation run in ``out_dir/<cycle>/ga/ablation/<variant>_seed<k>/``.
     """
-    from . import cycles as _cycles
-    from .ablation import ABLATION_RULE, SPREAD_FACTOR, check_ablation, variant_params
-    from .report import SUMMARY_FORMAT, SUMMARY_FORMAT_VERSION, write_outputs
+    ablation, n_abl, robustness, joint = _check_study_args(
+        params, seed, cycles, ablation, ablation_seeds, robustness, tune_on)
+    ga_seeds = [int(seed) + k for k in range(n_abl)] if ablation else []
+    t_start = time.perf_counter()
+    out = Path(out_dir)
+    loaded = _load_cycles(cycles)
+    population = QUICK_POPULATION if quick else params.optimizer.population_size
+    generations = QUICK_GENERATIONS if quick else params.optimizer.generations
+    ride_params = _ride_params(params)
+    summary = _study_summary(params, ride_params, loaded, seed=int(seed), quick=quick,
+                             population=population, generations=generations,
+                             ablation=ablation, ga_seeds=ga_seeds)
+    optimizations: dict[str, Any] = {}
+    with staged_folder(out) as stage:
+        for name, cyc in loaded.items():
+            res, optimizations[name], summary["wall_time_s"][name], abl = \
+                _run_cycle(name, cyc, params, ride_params, seed=int(seed),
+                           population=population, generations=generations, out=out,
+                           stage=stage, progress=progress, executor=executor,
+                           ablation_seeds=ga_seeds)
+            summary["results"][name] = res
+            if abl is not None:
+                summary["ablation"]["results"][name] = abl
+        if robustness:
+            t_rob = time.perf_counter()
+            summary["robustness"] = _run_robustness(
+                loaded, params, optimizations, seed=int(seed), joint=joint,
+                population=population, generations=generations, out=out, progress=progress,
+                executor=executor)
+            summary["wall_time_s"]["robustness_s"] = time.perf_counter() - t_rob
+        summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
+        _carry_checkpoints(out, stage)
+        files, markdown, table = _write_study_files(stage, summary)
+    return StudyResult(out_dir=out, summary=summary, table=table, markdown=markdown,
+                       files=files, wall_time_s=time.perf_counter() - t_start,
+                       optimizations=optimizations)
+
+
+def _check_study_args(params: Parameters, seed: Any, cycles: Sequence[str],
+                      ablation: str | None, ablation_seeds: int, robustness: bool,
+                      tune_on: str | None) -> tuple[str | None, int, bool, bool]:
+    """Validated study arguments: ablation kind, its seed count, robustness and joint tuning."""
+    from .ablation import check_ablation
+    from .robustness import check_tune_on
 
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
         raise ParameterError(f"seed={seed!r} must be an integer >= 0")
@@ -368,22 +409,29 @@ def run_study(params: Parameters, *, out_dir: str | Path,
     if not cycles:
         raise ParameterError("cycles: give at least one drive cycle")
     ablation, n_abl = check_ablation(ablation, ablation_seeds)
-    from .robustness import check_tune_on
-
     robustness, joint = check_tune_on(robustness, tune_on)
-    ga_seeds = [int(seed) + k for k in range(n_abl)] if ablation else []
-    t_start = time.perf_counter()
-    out = Path(out_dir)
-    # Load every cycle before any work so that a typo fails in milliseconds, not after a GA.
-    loaded = {}
+    return ablation, n_abl, robustness, joint
+
+
+def _load_cycles(cycles: Sequence[str]) -> dict[str, Any]:
+    """Every drive cycle by its name, loaded before any work so that a typo fails at once."""
+    from . import cycles as _cycles
+
+    loaded: dict[str, Any] = {}
     for name in cycles:
         cyc = _cycles.load(name)
         if cyc.name in loaded:
             raise ParameterError(f"cycle {name!r} given twice (as {cyc.name!r})")
         loaded[cyc.name] = cyc
-    population = QUICK_POPULATION if quick else params.optimizer.population_size
-    generations = QUICK_GENERATIONS if quick else params.optimizer.generations
-    ride_params = _ride_params(params)
+    return loaded
+
+
+def _study_summary(params: Parameters, ride_params: Parameters, loaded: Mapping[str, Any], *,
+                   seed: int, quick: bool, population: int, generations: int,
+                   ablation: str | None, ga_seeds: Sequence[int]) -> dict[str, Any]:
+    """The summary skeleton (format, versions, settings), filled in cycle by cycle."""
+    from .ablation import ABLATION_RULE, SPREAD_FACTOR, variant_params
+    from .report import SUMMARY_FORMAT, SUMMARY_FORMAT_VERSION
 
     summary: dict[str, Any] = {
         "format": SUMMARY_FORMAT,
@@ -407,7 +455,7 @@ def run_study(params: Parameters, *, out_dir: str | Path,
         summary["ablation"] = {
             "kind": ablation,
             "road_seed": int(seed),
-            "ga_seeds": ga_seeds,
+            "ga_seeds": list(ga_seeds),
             "weights": {v: dict(p.objective.__dict__)
                         for v, p in variant_params(params).items()},
             "rule": ABLATION_RULE,
@@ -415,41 +463,26 @@ def run_study(params: Parameters, *, out_dir: str | Path,
             "cycles": list(loaded),
             "results": {},
         }
-    optimizations: dict[str, Any] = {}
-    with staged_folder(out) as stage:
-        for name, cyc in loaded.items():
-            res, optimizations[name], summary["wall_time_s"][name], abl = \
-                _run_cycle(name, cyc, params, ride_params, seed=int(seed),
-                           population=population, generations=generations, out=out,
-                           stage=stage, progress=progress, executor=executor,
-                           ablation_seeds=ga_seeds)
-            summary["results"][name] = res
-            if abl is not None:
-                summary["ablation"]["results"][name] = abl
-        if robustness:
-            t_rob = time.perf_counter()
-            summary["robustness"] = _run_robustness(
-                loaded, params, optimizations, seed=int(seed), joint=joint,
-                population=population, generations=generations, out=out, progress=progress,
-                executor=executor)
-            summary["wall_time_s"]["robustness_s"] = time.perf_counter() - t_rob
-        summary["wall_time_s"]["study_s"] = time.perf_counter() - t_start
-        _carry_checkpoints(out, stage)
-        atomic_write_json(stage / "summary.json", summary)
-        t_fig = time.perf_counter()
-        files = write_outputs(stage)
-        logger.info("tables and figures drawn in %.1f s", time.perf_counter() - t_fig)
-        files.append(Path("summary.json"))
-        files += sorted(p.relative_to(stage) for p in stage.rglob("*.parquet"))
-        files += sorted(p.relative_to(stage) for p in stage.rglob("*.csv")
-                        if p.relative_to(stage) not in files)
-        markdown = (stage / "table5.md").read_text(encoding="utf-8")
-        import pandas as pd
+    return summary
 
-        table = pd.read_csv(stage / "table5.csv")
-    return StudyResult(out_dir=out, summary=summary, table=table, markdown=markdown,
-                       files=files, wall_time_s=time.perf_counter() - t_start,
-                       optimizations=optimizations)
+
+def _write_study_files(stage: Path, summary: Mapping[str, Any]) -> tuple[list[Path], str, Any]:
+    """``summary.json``, Table 5 and the figures in ``stage``; the files, Markdown and table."""
+    import pandas as pd
+
+    from .report import write_outputs
+
+    atomic_write_json(stage / "summary.json", summary)
+    t_fig = time.perf_counter()
+    files = write_outputs(stage)
+    logger.info("tables and figures drawn in %.1f s", time.perf_counter() - t_fig)
+    files.append(Path("summary.json"))
+    files += sorted(p.relative_to(stage) for p in stage.rglob("*.parquet"))
+    files += sorted(p.relative_to(stage) for p in stage.rglob("*.csv")
+                    if p.relative_to(stage) not in files)
+    markdown = (stage / "table5.md").read_text(encoding="utf-8")
+    table = pd.read_csv(stage / "table5.csv")
+    return files, markdown, table
 
 
 def _run_robustness(loaded: Mapping[str, Any], params: Parameters,
@@ -503,14 +536,40 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
     Writes its files into ``stage/<name>/``; returns the cycle's results, the GA result, the
     wall times and the ablation block (None without ablation).
     """
-    import pandas as pd
+    evaluator, opt, resumed, t_ga, ablation_block = _cycle_ga(
+        name, cycle, params, seed=seed, population=population, generations=generations,
+        out=out, progress=progress, executor=executor, ablation_seeds=ablation_seeds)
+    logger.info("%s: final runs of the 4 controllers", name)
 
-    from .control import fuzzy
-    from .lifetime import km_to_80pct_soh
-    from .objective import objective_terms
+    t1 = time.perf_counter()
+    best_genes = np.asarray(opt.best_genes, dtype=float).reshape(-1)
+    rel = Path(name)
+    runs, files = _final_runs(cycle, params, ride_params, best_genes, opt.reference, seed=seed,
+                              stage=stage, rel=rel)
+    files["traction_power"] = _write_traction_power(cycle, params, stage, rel)
+    hist, pop_J, ga_files = _write_ga_tables(opt, stage, rel)
+    files.update(ga_files)
+    t_runs = time.perf_counter() - t1
+
+    j_final = _check_final_j(name, runs, opt)
+    res = _cycle_record(cycle, opt, evaluator, runs=runs, files=files, best_genes=best_genes,
+                        hist=hist, pop_J=pop_J, j_final=j_final, resumed=resumed)
+    times = {"ga_s": t_ga, "final_runs_s": t_runs}
+    if ablation_block is not None:
+        times["ablation_s"] = ablation_block.pop("wall_time_s")
+    return res, opt, times, ablation_block
+
+
+def _cycle_ga(name: str, cycle: Any, params: Parameters, *, seed: int, population: int,
+              generations: int, out: Path, progress: Any,
+              executor: Callable[[Any], Any] | None, ablation_seeds: Sequence[int]
+              ) -> tuple[Any, Any, bool, float, dict[str, Any] | None]:
+    """The study's GA of one cycle and its ablation GAs, on one executor.
+
+    Returns the evaluator, the GA result, whether it was resumed, the GA wall time and the
+    ablation block (None without ablation).
+    """
     from .optimize import StudyEvaluator
-    from .powertrain import traction_power
-    from .simulation import Simulation
 
     t0 = time.perf_counter()
     logger.info("%s: GA, population %d x up to %d generations", name, population, generations)
@@ -536,13 +595,21 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
     finally:
         if ex is not None:
             ex.close()
-    logger.info("%s: final runs of the 4 controllers", name)
+    return evaluator, opt, resumed, t_ga, ablation_block
 
-    t1 = time.perf_counter()
-    best_genes = np.asarray(opt.best_genes, dtype=float).reshape(-1)
-    default_genes = np.asarray(evaluator.default_genes(), dtype=float).reshape(-1)
-    reference = opt.reference
-    rel = Path(name)
+
+def _final_runs(cycle: Any, params: Parameters, ride_params: Parameters, best_genes: np.ndarray,
+                reference: Any, *, seed: int, stage: Path, rel: Path
+                ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Single runs of the four controllers (:data:`_RUNS`) on the study's road.
+
+    Writes their ride and energy series into ``stage/rel/runs/``; returns the runs (metrics and
+    objective terms) and the ``files`` block (``ride``, ``energy``).
+    """
+    from .lifetime import km_to_80pct_soh
+    from .objective import objective_terms
+    from .simulation import Simulation
+
     runs: dict[str, Any] = {}
     files: dict[str, Any] = {"ride": {}, "energy": {}}
     for key, (controller, tuned) in _RUNS.items():
@@ -559,13 +626,31 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
             df = result.to_dataframe(kind)
             _write_parquet(_ride_table(df) if kind == "ride" else df, stage / path)
             files[kind][key] = path.as_posix()
+    return runs, files
+
+
+def _write_traction_power(cycle: Any, params: Parameters, stage: Path, rel: Path) -> str:
+    """``stage/rel/traction_power.parquet`` (electric traction power of the cycle); its path."""
+    import pandas as pd
+
+    from .powertrain import traction_power
+
     tr = traction_power(cycle, params)
     path = rel / "traction_power.parquet"
     _write_parquet(pd.DataFrame({"time_s": np.asarray(tr.t_mid_s, dtype=float),
                                  "power_W": np.asarray(tr.power_electric_W, dtype=float)}),
                    stage / path)
-    files["traction_power"] = path.as_posix()
+    return path.as_posix()
 
+
+def _write_ga_tables(opt: Any, stage: Path, rel: Path) -> tuple[Any, np.ndarray, dict[str, str]]:
+    """``ga_history.csv`` and ``ga_population.csv`` of a GA result in ``stage/rel/``.
+
+    Returns the history table, the final population's J and the ``files`` entries.
+    """
+    import pandas as pd
+
+    files: dict[str, str] = {}
     hist = pd.DataFrame(opt.history)
     path = rel / "ga_history.csv"
     (stage / path).parent.mkdir(parents=True, exist_ok=True)
@@ -578,18 +663,31 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
     path = rel / "ga_population.csv"
     pop.to_csv(stage / path, index=False, float_format="%.17g")
     files["ga_population"] = path.as_posix()
-    t_runs = time.perf_counter() - t1
+    return hist, pop_J, files
 
+
+def _check_final_j(name: str, runs: Mapping[str, Any], opt: Any) -> float:
+    """J of the final optimised run, with a warning when it differs from the GA's best."""
     j_final = float(runs["op"]["objective"]["J"])
     if not np.isclose(j_final, float(opt.best_J), rtol=1e-6, atol=0.0):
         # The GA's batched kernel and the single run are the same model; a difference means
         # the road or the physics of the two paths differ, which would make Table 5 mix them.
         logger.warning("%s: J of the final optimised run %.8f differs from the GA's best %.8f",
                        name, j_final, float(opt.best_J))
+    return j_final
+
+
+def _cycle_record(cycle: Any, opt: Any, evaluator: Any, *, runs: dict[str, Any],
+                  files: dict[str, Any], best_genes: np.ndarray, hist: Any, pop_J: np.ndarray,
+                  j_final: float, resumed: bool) -> dict[str, Any]:
+    """``summary["results"][<cycle>]``: cycle statistics, reference, runs, GA block, files."""
+    from .control import fuzzy
+
+    default_genes = np.asarray(evaluator.default_genes(), dtype=float).reshape(-1)
     stats = cycle.stats().as_dict()
-    res = {
+    return {
         "cycle": {**stats, "source": cycle.source},
-        "reference": reference.to_dict(),
+        "reference": opt.reference.to_dict(),
         "runs": runs,
         "ga": {
             "best_J": float(opt.best_J),
@@ -611,7 +709,3 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
         },
         "files": files,
     }
-    times = {"ga_s": t_ga, "final_runs_s": t_runs}
-    if ablation_block is not None:
-        times["ablation_s"] = ablation_block.pop("wall_time_s")
-    return res, opt, times, ablation_block
