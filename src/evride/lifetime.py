@@ -38,7 +38,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numba import njit
@@ -433,6 +433,20 @@ def _repeat(walk: _Walk, phases: Sequence[_Phase], ks: np.ndarray, n_cycles: int
     n = int(state[6])
     walk.curve_km.extend(curve_km[:n].tolist())
     walk.curve_q.extend(curve_q[:n].tolist())
+
+
+@overload
+def lifetime_from_power(drive_power_W: np.ndarray, dt_s: np.ndarray, distance_km: float,
+                        params: Parameters, *, ambient_C: float | None = None,
+                        settings: LifetimeSettings | None = None,
+                        n_cycles: None = None) -> LifetimeResult: ...
+
+
+@overload
+def lifetime_from_power(drive_power_W: np.ndarray, dt_s: np.ndarray, distance_km: float,
+                        params: Parameters, *, ambient_C: float | None = None,
+                        settings: LifetimeSettings | None = None,
+                        n_cycles: int) -> float: ...
 
 
 def lifetime_from_power(drive_power_W: np.ndarray, dt_s: np.ndarray, distance_km: float,

@@ -157,7 +157,7 @@ def speed_histogram(params: Any, cycle: Any) -> tuple[np.ndarray, np.ndarray]:
     return vc.astype(float), (counts / speeds.size).astype(float)
 
 
-def lqr_theory_on_cycle(params: Any, cycle: Any, weights: Sequence[float], *,
+def lqr_theory_on_cycle(params: Any, cycle: Any, weights: Sequence[float] | np.ndarray, *,
                         points: int = 1025) -> dict[str, np.ndarray]:
     """Time-weighted frequency-domain LQR curve over ``cycle`` (module notes).
 
@@ -255,7 +255,8 @@ class YardstickResult:
 
 
 def _kernel_rows(metrics: Mapping[str, Any], duration_s: float, family: str,
-                 names: Sequence[str], parameter: str, values: Sequence[float]) -> pd.DataFrame:
+                 names: Sequence[str], parameter: str,
+                 values: Sequence[float] | np.ndarray) -> pd.DataFrame:
     m = {k: np.asarray(v) for k, v in metrics.items()}
     n = len(names)
     tr = np.maximum(np.asarray(m["max_travel_front_mm"], dtype=float),

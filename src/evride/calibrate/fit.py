@@ -320,7 +320,7 @@ class CalibrationEvaluator:
                         lst.append(f)
         for gkey, per_cycle in todo.items():
             for cname, group in per_cycle.items():
-                setup = self._setup(cname, gkey[:2], group[0])
+                setup = self._setup(cname, (gkey[0], gkey[1]), group[0])
                 for f, m in zip(group, self._run(setup, group), strict=True):
                     self.cache.put(cname, f, m)
                     self.n_computed += 1
@@ -531,7 +531,7 @@ class _Problem:
         ms = self.ev.evaluate([self.point(x)] + [self.point(xj) for xj, _ in steps])
         r0 = _residuals(ms[0], self.targets, self.kind)
         J = np.empty((r0.size, x.size))
-        for j, (_, dh) in enumerate(steps):
+        for j, (_xj, dh) in enumerate(steps):
             J[:, j] = (_residuals(ms[j + 1], self.targets, self.kind) - r0) / dh
         return J
 
@@ -928,7 +928,7 @@ def calibrate(tset: TargetSet, params: Parameters, cycles: Mapping[str, DriveCyc
     plan: list[tuple[str, tuple[Target, ...]]] = [("joint", tset.targets)]
     if tset.fit.groups and len(groups) > 1:
         plan += [(g, tuple(t for t in tset.targets if t.group == g)) for g in groups]
-    state = {"fit": "joint", "index": 0, "cost": math.nan}
+    state: dict[str, Any] = {"fit": "joint", "index": 0, "cost": math.nan}
 
     def stats(ev: CalibrationEvaluator) -> dict[str, int]:
         return {"points": ev.n_points, "simulated": ev.n_computed,

@@ -144,9 +144,9 @@ def print_report(result: CalibrationResult, out: Path | None = None) -> None:
                  "NOT admissible: the controller may excite itself"), highlight=False)
     for line in result.verdict["explanation"]:
         con.print("• " + line, highlight=False)
-    s = result.stats
-    con.print(f"{s['simulated']} simulations ({s['kernel_calls']} kernel calls, "
-              f"{s['road_setups']} road setups), {result.wall_s:.1f} s", highlight=False)
+    st = result.stats
+    con.print(f"{st['simulated']} simulations ({st['kernel_calls']} kernel calls, "
+              f"{st['road_setups']} road setups), {result.wall_s:.1f} s", highlight=False)
     if out is not None:
         con.print(f"written: {out}", highlight=False)
 

@@ -16,8 +16,9 @@ from .._version import __version__
 from ..errors import EvrideError
 
 # order = order in --help
-_COMMANDS = ("cycles", "drive", "simulate", "optimize", "pareto", "calibrate", "reproduce",
-             "report", "sweep", "lifetime", "config")
+# (annotated as tuple[str, ...] so that the += lines below type-check as the tuple grows)
+_COMMANDS: tuple[str, ...] = ("cycles", "drive", "simulate", "optimize", "pareto", "calibrate",
+                              "reproduce", "report", "sweep", "lifetime", "config")
 _COMMANDS += ("sensitivity",)  # evride sensitivity (issue 15)
 _COMMANDS += ("yardstick",)  # evride yardstick (issue 9 item 2)
 

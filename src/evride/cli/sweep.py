@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, TextIO, cast
 
 from ._common import add_dask_options, dask_client_from_args, result_folder
 
@@ -73,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         # points computed so far persist in OUT.checkpoint; OUT is replaced as a whole
         with result_folder(out, auto_resume=True) as (work, _), \
                 dask_client_from_args(args) as client:
-            result = run_sweep(spec, work, client=client, progress=progress)
+            # result_folder yields a work folder whenever out is given (always, here)
+            result = run_sweep(spec, cast(Path, work), client=client, progress=progress)
         result.out_dir = Path(out)
     finally:
         if progress is not None:
