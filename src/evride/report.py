@@ -277,13 +277,17 @@ def table5_markdown(summary: Mapping[str, Any]) -> str:
     settings = summary.get("settings", {})
     ga = settings.get("ga", {})
     road = settings.get("params", {}).get("road", {})
+    gd = road.get("gd_n0_m3") or 0.0
+    # A continuous roughness (road.gd_n0_m3 > 0, e.g. from `evride calibrate`) overrides the class.
+    road_text = (f"ISO 8608 road with Gd(n0) = {gd:.4g} m³" if gd > 0
+                 else f"ISO 8608 class {road.get('iso_class', '?')} road")
     lines = [
         "# Table 5 reproduced: non-optimised vs GA-optimised fuzzy active suspension",
         "",
         f"evride {summary.get('evride_version', '?')}, seed {summary['seed']}, "
         f"GA population {ga.get('population', '?')} x up to {ga.get('generations', '?')} "
-        f"generations{' (quick)' if summary.get('quick') else ''}, ISO 8608 class "
-        f"{road.get('iso_class', '?')} road (one road per cycle, shared by all controllers).",
+        f"generations{' (quick)' if summary.get('quick') else ''}, {road_text} "
+        "(one road per cycle, shared by all controllers).",
         "",
         "Columns: passive car, skyhook (Eq. 9), fuzzy with the initial membership functions "
         "(Non-OP) and GA-optimised (OP); change = (OP - Non-OP)/Non-OP. 'Paper' columns: the seed "
