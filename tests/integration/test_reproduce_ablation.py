@@ -165,8 +165,11 @@ def test_interrupted_ablation_resumes_to_the_same_numbers(study, inputs, tmp_pat
     res = run_study(load_config(cfg), progress=False, **kw)
     a = res.summary["ablation"]["results"][NAME]
     b = json.loads((study / "summary.json").read_text())["ablation"]["results"][NAME]
-    def same(x, y):  # NaN-aware (e.g. divergence_time_s of a run that did not diverge)
-        return json.dumps(x, sort_keys=True) == json.dumps(y, sort_keys=True)
+    from evride.io import json_safe
+
+    def same(x, y):  # as written to JSON: non-finite values are null on both sides
+        return (json.dumps(json_safe(x), sort_keys=True)
+                == json.dumps(json_safe(y), sort_keys=True))
 
     assert same(a["stats"], b["stats"])
     for variant in ("full", "ride_only"):
