@@ -170,89 +170,8 @@ def pack_tables(battery: BatteryParams) -> PackTables:
     )
 
 
-@njit(cache=True)
-def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pragma: no cover
-                 cap_As, eta_c, p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi,
-                 soc_out, i_out, v_out, p_out, voc_out, r_out, flags_out):
-    n_cand, n_int = power_req.shape
-    for p in range(n_cand):
-        soc = soc0[p]
-        soc_out[p, 0] = soc
-        for k in range(n_int):
-            voc = np.interp(soc, soc_bp, voc_tab)
-            req = power_req[p, k]
-            flag = 0
-            if req >= 0.0:
-                r = np.interp(soc, soc_bp, rdis_tab)
-                pw = req
-                if pw > p_dis_max:
-                    pw = p_dis_max
-                    flag |= 1
-                # Deliverable power: P(I) = V_oc·I − R·I² rises up to I = V_oc/(2R); the
-                # voltage floor V_min cuts it earlier when V_min > V_oc/2.
-                if voc <= v_min:
-                    p_cap = 0.0
-                    cap_bit = 4
-                elif v_min >= 0.5 * voc:
-                    p_cap = v_min * (voc - v_min) / r
-                    cap_bit = 4
-                else:
-                    p_cap = voc * voc / (4.0 * r)
-                    cap_bit = 2
-                if pw > p_cap:
-                    pw = p_cap
-                    flag |= cap_bit
-                disc = voc * voc - 4.0 * r * pw
-                if disc < 0.0:
-                    disc = 0.0
-                cur = 2.0 * pw / (voc + np.sqrt(disc))
-                i_soc = (soc - soc_lo) * cap_As / dt[k]
-                if i_soc < 0.0:
-                    i_soc = 0.0
-                if cur > i_soc:
-                    cur = i_soc
-                    pw = voc * cur - r * cur * cur
-                    flag |= 32
-            else:
-                r = np.interp(soc, soc_bp, rchg_tab)
-                pw = req
-                if -pw > p_chg_max:
-                    pw = -p_chg_max
-                    flag |= 8
-                cur = 2.0 * pw / (voc + np.sqrt(voc * voc - 4.0 * r * pw))
-                # terminal voltage V = V_oc − I·R rises with the charge current
-                i_v = (v_max - voc) / r
-                if i_v < 0.0:
-                    i_v = 0.0
-                if -cur > i_v:
-                    cur = -i_v
-                    pw = voc * cur - r * cur * cur
-                    flag |= 16
-                i_soc = (soc_hi - soc) * cap_As / (eta_c * dt[k])
-                if i_soc < 0.0:
-                    i_soc = 0.0
-                if -cur > i_soc:
-                    cur = -i_soc
-                    pw = voc * cur - r * cur * cur
-                    flag |= 64
-            if cur >= 0.0:
-                soc = soc - cur * dt[k] / cap_As
-            else:
-                soc = soc - eta_c * cur * dt[k] / cap_As
-            i_out[p, k] = cur
-            v_out[p, k] = voc - cur * r
-            p_out[p, k] = pw
-            voc_out[p, k] = voc
-            r_out[p, k] = r
-            flags_out[p, k] = flag
-            soc_out[p, k + 1] = soc
-
-
-
-# ---------------------------------------------------------------------------------------------
-# The pack with the lumped thermal model. The current solve is the one of _rint_kernel (same
-# operations in the same order); _rint_kernel itself is left untouched so that runs with the
-# thermal model off stay bit for bit what they were.
+# One interval of the RINT pack: the current for the requested terminal power under every
+# limit (shared by the fixed-temperature and the thermal kernel, so both solve alike).
 @njit(cache=True)
 def _rint_solve(req, soc, voc, rdis, rchg, dtk, cap_As, eta_c,  # pragma: no cover
                 p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi):
@@ -308,6 +227,36 @@ def _rint_solve(req, soc, voc, rdis, rchg, dtk, cap_As, eta_c,  # pragma: no cov
             pw = voc * cur - r * cur * cur
             flag |= 64
     return cur, pw, r, flag
+
+
+
+@njit(cache=True)
+def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pragma: no cover
+                 cap_As, eta_c, p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi,
+                 soc_out, i_out, v_out, p_out, voc_out, r_out, flags_out):
+    n_cand, n_int = power_req.shape
+    for p in range(n_cand):
+        soc = soc0[p]
+        soc_out[p, 0] = soc
+        for k in range(n_int):
+            voc = np.interp(soc, soc_bp, voc_tab)
+            req = power_req[p, k]
+            # only the resistance of the branch taken is needed (discharge or charge)
+            r = np.interp(soc, soc_bp, rdis_tab if req >= 0.0 else rchg_tab)
+            cur, pw, r, flag = _rint_solve(req, soc, voc, r, r, dt[k], cap_As, eta_c,
+                                           p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi)
+            if cur >= 0.0:
+                soc = soc - cur * dt[k] / cap_As
+            else:
+                soc = soc - eta_c * cur * dt[k] / cap_As
+            i_out[p, k] = cur
+            v_out[p, k] = voc - cur * r
+            p_out[p, k] = pw
+            voc_out[p, k] = voc
+            r_out[p, k] = r
+            flags_out[p, k] = flag
+            soc_out[p, k + 1] = soc
+
 
 
 @njit(cache=True)
