@@ -65,7 +65,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
@@ -77,6 +77,7 @@ from .checkpoint import CHECKPOINT_NAME, _check_rng_state, _Validator
 from .evaluator import GeneEvaluator
 from .executors import Executor, InProcessExecutor
 from .problem import METRIC_PREFIX
+from .progress import RichProgress
 from .runner import _check_int, _fingerprint, _mismatch_message, _sampling_with, _scalar_dict
 
 __all__ = [
@@ -341,45 +342,15 @@ class ParetoRecord:
         return dict(self.__dict__)
 
 
-class _RichParetoProgress:
+class _RichParetoProgress(RichProgress):
     """A rich bar on stderr: generation, hypervolume, front size, evaluations per second."""
 
-    def __init__(self, description: str) -> None:
-        self.description = description
-        self._p: Any = None
-        self._task: Any = None
+    STATS = "HV {task.fields[hv]}  front {task.fields[nf]}  {task.fields[rate]} evals/s"
+    EMPTY: ClassVar[dict[str, str]] = {"hv": "-", "nf": "-", "rate": "-"}
 
-    def start(self, total_generations: int, completed: int) -> None:
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        self._p = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                           MofNCompleteColumn(),
-                           TextColumn("HV {task.fields[hv]}  front {task.fields[nf]}  "
-                                      "{task.fields[rate]} evals/s"),
-                           TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
-                           console=Console(stderr=True), transient=False)
-        self._p.start()
-        self._task = self._p.add_task(self.description, total=total_generations,
-                                      completed=completed, hv="-", nf="-", rate="-")
-
-    def update(self, record: Any) -> None:
-        if self._p is not None:
-            self._p.update(self._task, completed=record.generation,
-                           hv=f"{record.hypervolume:.5f}", nf=str(record.n_front),
-                           rate=f"{record.evals_per_s:.1f}")
-
-    def close(self) -> None:
-        if self._p is not None:
-            self._p.stop()
-            self._p = None
+    def _fields(self, record: Any) -> dict[str, str]:
+        return {"hv": f"{record.hypervolume:.5f}", "nf": str(record.n_front),
+                "rate": f"{record.evals_per_s:.1f}"}
 
 
 def _make_progress(progress: Any, description: str) -> Any:

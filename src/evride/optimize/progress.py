@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 __all__ = ["GenerationRecord", "NullProgress", "ProgressReporter", "RichProgress",
            "make_progress"]
@@ -76,10 +76,21 @@ class RichProgress:
         Text before the bar (e.g. the cycle name).
     """
 
+    #: The statistics column (rich fields) and its values before the first generation;
+    #: a subclass for another optimiser changes these and :meth:`_fields`.
+    STATS = ("best J {task.fields[best]}  mean J {task.fields[mean]}  "
+             "{task.fields[rate]} evals/s")
+    EMPTY: ClassVar[dict[str, str]] = {"best": "-", "mean": "-", "rate": "-"}
+
     def __init__(self, description: str = "optimising") -> None:
         self.description = description
         self._progress: Any = None
         self._task: Any = None
+
+    def _fields(self, record: Any) -> dict[str, str]:
+        """The statistics of one generation record, formatted for :attr:`STATS`."""
+        return {"best": f"{record.best_J:.5f}", "mean": f"{record.mean_J:.5f}",
+                "rate": f"{record.evals_per_s:.1f}"}
 
     def start(self, total_generations: int, completed: int) -> None:
         """Open the bar with ``completed`` of ``total_generations`` done (resume)."""
@@ -95,22 +106,19 @@ class RichProgress:
 
         self._progress = Progress(
             TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-            TextColumn("best J {task.fields[best]}  mean J {task.fields[mean]}  "
-                       "{task.fields[rate]} evals/s"),
+            TextColumn(self.STATS),
             TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
             console=Console(stderr=True), transient=False,
         )
         self._progress.start()
         self._task = self._progress.add_task(self.description, total=total_generations,
-                                             completed=completed, best="-", mean="-", rate="-")
+                                             completed=completed, **self.EMPTY)
 
     def update(self, record: GenerationRecord) -> None:
         """Advance to ``record.generation``."""
         if self._progress is None:
             return
-        self._progress.update(self._task, completed=record.generation,
-                              best=f"{record.best_J:.5f}", mean=f"{record.mean_J:.5f}",
-                              rate=f"{record.evals_per_s:.1f}")
+        self._progress.update(self._task, completed=record.generation, **self._fields(record))
 
     def close(self) -> None:
         """Stop the bar (leaves the last line on screen)."""
