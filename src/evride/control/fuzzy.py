@@ -589,9 +589,10 @@ def surface_lookup(table: np.ndarray, x: float, y: float) -> float:
     edges (to rounding). Inlined into the caller (``inline="always"``).
 
     The ride kernel does not call this function: it evaluates the same arithmetic, operation
-    for operation, in batched stages over the candidates of a chunk
-    (:func:`evride.suspension.kernel._fuzzy_place` and the two after it), which give the same
-    u bit for bit; a change here must be made there too. Cost there, on a shared 2-core
+    for operation, in the lane stages of the generated kernel (``_fuzzy_place`` in
+    :mod:`evride.suspension._codegen`, then :func:`evride.suspension._lanes.gather` and the
+    division of the hold stage), which give the same u bit for bit; a change here must be
+    made there too. Cost there, on a shared 2-core
     Zen 1 machine: ≈ 24 ns per lookup (≈ 30 ns for this function inlined per call); memory
     per candidate 645 kB at m = 33.
     """

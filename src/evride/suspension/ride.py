@@ -39,6 +39,7 @@ from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 from . import kernel as _kernel
+from ._lanes import W
 from .discretize import KernelMatrices, discretize, kernel_matrices, kernel_transform
 from .fullcar import FullCarModel
 from .kernel import (
@@ -438,9 +439,9 @@ def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
     if chunk_size is None:
         threads = max(1, numba.get_num_threads())
         # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
-        # then stay in L1/L2), rounded up to whole AVX vectors of 4.
+        # then stay in L1/L2), rounded up to whole blocks of the fused kernel (_lanes.W lanes).
         size = min(128, -(-n // threads))
-        size = max(1, 4 * -(-size // 4)) if size > 4 else size
+        size = max(1, W * -(-size // W)) if size > W else size
     else:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
             chunk_size < 1

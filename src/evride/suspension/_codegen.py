@@ -1,0 +1,629 @@
+"""Generator of the fused ride kernel :mod:`._fused` (run ``python -m evride.suspension._codegen``).
+
+Why generated code. LLVM vectorises only innermost loops, and only when the body is straight
+code: a loop over the lanes of a block whose body still loops over matrix rows, filter
+sections or corners stays scalar (measured: 33–52 ns per candidate-step for the plant update
+alone, against 12.6 ns written out; benchmarks/README.md). So each stage of a step is written
+out here, every matrix entry, section and corner by name, once per variant (controller kind,
+fuzzy input pair, electrical model), and the generated module is checked in: numba caches
+compiled code only for functions that live in a file, and a reader can see exactly what runs.
+``tests/unit/test_codegen.py`` fails when the checked-in file differs from :func:`generate`.
+
+Every expression is the one of the staged kernel of evride 0.2 (operation for operation, the
+same parenthesisation), so the numbers are bit for bit those of that kernel and of
+:func:`evride.control.fuzzy.surface_lookup`; the module notes of :mod:`.kernel` describe the
+step.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from . import _lanes as L
+from .layout import (
+    ACC_AIRBORNE,
+    ACC_AW2,
+    ACC_AW4,
+    ACC_AW_PEAK,
+    ACC_COPPER,
+    ACC_E_CONSUMED,
+    ACC_E_ELECTRIC,
+    ACC_E_REGEN,
+    ACC_FORCE_LIMIT,
+    ACC_POWER_LIMIT,
+    ACC_RATE_LIMIT,
+    ACC_TRAVEL,
+    ACC_TYRE2,
+    ANTI_VEL,
+    FZ_BASE,
+    FZ_BP,
+    FZ_INV_AS,
+    FZ_INV_VS,
+    FZ_NEG_FMAX,
+    FZ_SCALE,
+    FZ_STEPS,
+    K_PH,
+    K_TH,
+    K_VPH,
+    K_VTH,
+    K_VZS,
+    K_ZF_M,
+    K_ZF_P,
+    K_ZR_M,
+    K_ZR_P,
+    K_ZS,
+    LAG0,
+    N_ANTI,
+    N_PLANT,
+    N_STATE,
+    N_SYM,
+    SYM_VEL,
+)
+
+W = L.W
+TARGET = Path(__file__).with_name("_fused.py")
+
+
+def _s(row: int) -> str:
+    return f"S[o + np.uint64({row * W})]"
+
+
+def _q(row: int) -> str:
+    return _s(row)  # the parameters are rows of S too (see _lanes)
+
+
+# ------------------------------------------------------------------------ lane snippets
+def _load_state() -> list[str]:
+    out = [f"x{r} = {_s(L.S_X + r)}" for r in range(N_PLANT)]
+    out += [f"f{i} = {_s(L.S_F + i)}" for i in range(4)]
+    return out
+
+
+def _outputs() -> list[str]:
+    """Stage 1 (outputs of x_k) and stage 5 (divergence of x_k), as kernel 0.2's
+    _outputs and _check."""
+    out = []
+    for i in range(4):
+        ws = K_ZF_P if i < 2 else K_ZR_P
+        wa = K_ZF_M if i < 2 else K_ZR_M
+        sg = "1.0" if i % 2 == 0 else "-1.0"
+        out += [
+            f"zb{i} = x{K_ZS} + (cx{i} * x{K_TH} + cy{i} * x{K_PH})",
+            f"vb{i} = x{K_VZS} + (cx{i} * x{K_VTH} + cy{i} * x{K_VPH})",
+            f"zw{i} = x{ws} + {sg} * x{wa}",
+            f"vw{i} = x{ws + SYM_VEL} + {sg} * x{wa + ANTI_VEL}",
+            f"tr{i} = zb{i} - zw{i}",
+            f"rv{i} = vb{i} - vw{i}",
+            f"fs{i} = f{i} - (ks{i} * tr{i} + cs{i} * rv{i})",
+            f"ext{i} = zw{i} - zr{i}",
+        ]
+    out += [
+        "ab0 = ((fs0 + fs1) + (fs2 + fs3)) * inv_ms",
+        "ab1 = ((cx0 * fs0 + cx1 * fs1) + (cx2 * fs2 + cx3 * fs3)) * inv_iy",
+        "ab2 = ((cy0 * fs0 + cy1 * fs1) + (cy2 * fs2 + cy3 * fs3)) * inv_ix",
+    ]
+    out += [f"dd{i} = ab0 + (cx{i} * ab1 + cy{i} * ab2)" for i in range(4)]
+    out += [
+        "m = ((1 if ext0 > d00 else 0) + (2 if ext1 > d01 else 0)"
+        " + (4 if ext2 > d02 else 0) + (8 if ext3 > d03 else 0))",
+        "n_air += 1 if m != 0 else 0",
+        "trv = max(max(abs(tr0), abs(tr1)), max(abs(tr2), abs(tr3)))",
+        "acm = max(max(abs(dd0), abs(dd1)), max(abs(dd2), abs(dd3)))",
+        "good = ((trv <= DIVERGED_TRAVEL_M) & (acm <= DIVERGED_ACCEL_M_S2)"
+        " & (-ext0 <= tt0) & (-ext1 <= tt1) & (-ext2 <= tt2) & (-ext3 <= tt3))",
+        f"al = {_s(L.S_ALIVE)}",
+        f"{_s(L.S_NEW)} = 1.0 if ((not good) & (al != 0.0)) else 0.0",
+        "n_bad += 0 if good else 1",
+        f"{_s(L.S_ALIVE)} = al if good else 0.0",
+    ]
+    for name, row, n in (("tr", L.S_TR, 4), ("rv", L.S_RV, 4), ("vb", L.S_VB, 4),
+                         ("ext", L.S_EXT, 4), ("ab", L.S_AB, 3), ("dd", L.S_DD, 4)):
+        out += [f"{_s(row + i)} = {name}{i}" for i in range(n)]
+    out.append(f"{_s(L.S_MODE)} = float(m)")
+    return out
+
+
+def _highpass() -> list[str]:
+    """Stage 1b (fuzzy pair 2): high-passed corner body displacement (kernel 0.2 _highpass)."""
+    out = []
+    for i in range(4):
+        out += [
+            f"st{i} = -hb0 * zb{i} if first else {_s(L.S_HPS + i)}",
+            f"hy{i} = hb0 * zb{i} + st{i}",
+            f"{_s(L.S_HPS + i)} = hb1 * zb{i} - ha1 * hy{i}",
+            f"{_s(L.S_HPY + i)} = hy{i}",
+        ]
+    return out
+
+
+def _skyhook() -> list[str]:
+    out = [f"csk = {_q(L.Q_CSKY)}"]
+    return out + [f"{_s(L.S_U + i)} = -csk * vb{i}" for i in range(4)]
+
+
+def _lqr() -> list[str]:
+    """u_k = K_r·z_r,k − K·[x_k, F_k] in kernel 0.2's order."""
+    out = []
+    for i in range(4):
+        kz = [_q(L.Q_KZ + 4 * i + j) for j in range(4)]
+        out.append(f"ui = ({kz[0]} * zr0 + {kz[1]} * zr1) + ({kz[2]} * zr2 + {kz[3]} * zr3)")
+        for j in range(N_PLANT):
+            out.append(f"ui -= {_q(L.Q_KK + N_STATE * i + j)} * x{j}")
+        for j in range(4):
+            out.append(f"ui -= {_q(L.Q_KK + N_STATE * i + LAG0 + j)} * f{j}")
+        out.append(f"{_s(L.S_U + i)} = ui")
+    return out
+
+
+def _fuzzy_place(pair: int) -> list[str]:
+    """Cell, triangle and weights of the four lookups (kernel 0.2 _fuzzy_axis/_fuzzy_place)."""
+    ins = {0: ("vb", "dd"), 1: ("tr", "rv"), 2: ("hy", "vb")}[pair]
+    used = [*range(FZ_BP[0], FZ_BP[1] + 5), FZ_STEPS, *range(FZ_SCALE[0], FZ_SCALE[0] + 6),
+            *range(FZ_SCALE[1], FZ_SCALE[1] + 6)]
+    out = [f"z{r} = {_q(L.Q_FZ + r)}" for r in used]
+    out += [f"zbase = {_q(L.Q_FZ + FZ_BASE)}", f"zivs = {_q(L.Q_FZ + FZ_INV_VS)}",
+            f"zias = {_q(L.Q_FZ + FZ_INV_AS)}"]
+    for i in range(4):
+        for ax, (scale, r0, rc) in enumerate(((("zivs"), FZ_BP[0], FZ_SCALE[0]),
+                                               (("zias"), FZ_BP[1], FZ_SCALE[1]))):
+            src = f"{ins[ax]}{i}"
+            v = "xa" if ax == 0 else "ya"
+            out += [
+                f"t = {src} * {scale}",
+                "t = 0.0 if t != t else t",
+                "t = min(max(t, -1.0), 1.0)",
+                f"g1 = t > z{r0}",
+                f"g2 = t > z{r0 + 1}",
+                f"g3 = t > z{r0 + 2}",
+                f"g4 = t > z{r0 + 3}",
+                f"g5 = t > z{r0 + 4}",
+                f"i{v} = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0)"
+                " + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)",
+                f"sx = z{r0 + 4} if g5 else (z{r0 + 3} if g4 else (z{r0 + 2} if g3 else "
+                f"(z{r0 + 1} if g2 else (z{r0} if g1 else -1.0))))",
+                f"sc = z{rc + 5} if g5 else (z{rc + 4} if g4 else (z{rc + 3} if g3 else "
+                f"(z{rc + 2} if g2 else (z{rc + 1} if g1 else z{rc}))))",
+                f"f{v} = (t - sx) * sc",
+            ]
+        lk = L.S_LK + 6 * i
+        out += [
+            f"bad = ({ins[0]}{i} != {ins[0]}{i}) | ({ins[1]}{i} != {ins[1]}{i})",
+            f"steps = z{FZ_STEPS}",
+            "ca = min(np.floor(fxa), steps - 1.0)",
+            "cb = min(np.floor(fya), steps - 1.0)",
+            "uu = fxa - ca",
+            "vv = fya - cb",
+            "half = np.floor(0.5 * steps)",
+            "m2 = 2.0 * (steps + 1.0)",
+            "kf = ((zbase + (1.0 + 6.0 * ixa + iya) * row_len) + (ca * m2 + 2.0 * cb))",
+            "flip = (ca < half) != (cb < half)",
+            "vv = 1.0 - vv if flip else vv",
+            "e10 = max(uu - vv, 0.0)",
+            "e01 = max(vv - uu, 0.0)",
+            f"{_s(lk)} = kf + 2.0 if flip else kf",
+            f"{_s(lk + 1)} = kf if flip else kf + 2.0",
+            f"{_s(lk + 2)} = (np.nan if bad else 1.0) - uu - e01",
+            f"{_s(lk + 3)} = e01",
+            f"{_s(lk + 4)} = e10",
+            f"{_s(lk + 5)} = uu - e10",
+        ]
+    return out
+
+
+def _hold(fuzzy: bool) -> list[str]:
+    """Stage 2b–2d: held value (mid-step extrapolation), force clip, slew limit
+    (kernel 0.2 _fuzzy_divide, _hold and _rate)."""
+    out = [f"al = {_s(L.S_ALIVE)}", f"clip = {_q(L.Q_CLIP)}"]
+    if fuzzy:
+        out.append(f"nfm = {_q(L.Q_FZ + FZ_NEG_FMAX)}")
+    out.append("hit = 0.0")
+    for i in range(4):
+        if fuzzy:
+            out += [f"w = nfm * ({_s(L.S_NUM + i)} / {_s(L.S_DEN + i)})",
+                    f"{_s(L.S_U + i)} = w"]
+        else:
+            out.append(f"w = {_s(L.S_U + i)}")
+        out += [
+            f"h = w + 0.5 * (w - {_s(L.S_UP + i)}) if ext_on else w",
+            "v = min(max(h, -clip), clip)",
+            f"um{i} = v",
+            f"{_s(L.S_UP + i)} = w",
+            "hit = 1.0 if abs(v) >= f_lim else hit",
+        ]
+    out.append(f"{_s(L.S_ACC + ACC_FORCE_LIMIT)} += al * hit")
+    out.append("hit = 0.0")
+    for i in range(4):
+        out += [
+            f"last = {_s(L.S_UL + i)}",
+            f"d = um{i} - last",
+            "over = rate_on & (abs(d) > rate_step)",
+            "lim = last + (rate_step if d > 0.0 else -rate_step)",
+            f"um{i} = lim if over else um{i}",
+            "hit = 1.0 if over else hit",
+        ]
+    out.append(f"{_s(L.S_ACC + ACC_RATE_LIMIT)} += al * hit")
+    out += [f"{_s(L.S_UM + i)} = um{i}" for i in range(4)]
+    return out
+
+
+def _power_limit(em: bool) -> list[str]:
+    """Stage 2e: P_el(u, δ̇_k) ≤ P_max (kernel 0.2 _power_limit)."""
+    out = [f"al = {_s(L.S_ALIVE)}", "hit = 0.0"]
+    for i in range(4):
+        out += [f"v = {_s(L.S_RV + i)}", f"f = {_s(L.S_UM + i)}"]
+        if em:
+            out += [
+                "sq = np.sqrt(v * v + a4)",
+                "pos = v >= 0.0",
+                "hi = a2 / (sq + v) if pos else (sq - v) * inv_2r",
+                "lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)",
+                "over = (f > hi) | (f < lo)",
+                f"{_s(L.S_UM + i)} = (hi if f > hi else lo) if over else f",
+            ]
+        else:
+            out += [
+                "over = (f * v) * inv_eta_m > p_lim",
+                "bb = pe / abs(v)",
+                f"{_s(L.S_UM + i)} = (bb if f > 0.0 else -bb) if over else f",
+            ]
+        out.append("hit = 1.0 if over else hit")
+    out.append(f"{_s(L.S_ACC + ACC_POWER_LIMIT)} += al * hit")
+    return out
+
+
+def _metering(em: bool) -> list[str]:
+    """Stage 3a: actuator and electric power into the accumulators (kernel 0.2 _power /
+    _power_em); the held command becomes the slew limit's previous value."""
+    a = L.S_ACC
+    out = [f"w = {_s(L.S_ALIVE)}"]
+    for i in range(4):
+        out += [f"fi = {_s(L.S_F + i)}", f"pw = fi * {_s(L.S_RV + i)}"]
+        if em:
+            out += ["ia = fi * inv_kf", "cu = r_ohm * (ia * ia)", "pdc = pw + cu"]
+        out += [f"{_s(a + ACC_E_CONSUMED)} += w * max(pw, 0.0)",
+                f"{_s(a + ACC_E_REGEN)} += w * max(-pw, 0.0)"]
+        if em:
+            out += [f"{_s(a + ACC_COPPER)} += w * cu",
+                    "pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)"]
+        else:
+            out.append("pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)")
+        out += [f"{_s(a + ACC_E_ELECTRIC)} += pel", f"{_s(L.S_SEG)} += pel"]
+    out += [f"{_s(L.S_UL + i)} = {_s(L.S_UM + i)}" for i in range(4)]
+    return out
+
+
+def _sos(name: str, n: int, src: str, row: int) -> list[str]:
+    out = [f"v = {src}"]
+    for s in range(n):
+        st0 = _s(row + 2 * s)
+        st1 = _s(row + 2 * s + 1)
+        p = f"{name}{s}"
+        out += [
+            f"y = {p}b0 * v + {st0}",
+            f"{st0} = ({p}b1 * v - {p}a1 * y) + {st1}",
+            f"{st1} = {p}b2 * v - {p}a2 * y",
+            "v = y",
+        ]
+    return out
+
+
+def _rest() -> list[str]:
+    """Stages 3b–4c: ISO filters, accumulators, mode-0 block update, lag (kernel 0.2
+    _sos_filter, _accumulate, _plant_fast, _lag)."""
+    a = L.S_ACC
+    out = []
+    for j, (name, n, row) in enumerate((("sk", L.SOS_K, L.S_WK), ("se", L.SOS_E, L.S_WP),
+                                       ("se", L.SOS_E, L.S_WR))):
+        out += _sos(name, n, _s(L.S_AB + j), row)
+        out += [f"aw{j} = v", f"{_s(L.S_AW + j)} = v"]
+    out += [f"w = {_s(L.S_ALIVE)}"]
+    out += [f"{_s(a + ACC_AW2 + j)} += w * (aw{j} * aw{j})" for j in range(3)]
+    out.append(f"{_s(a + ACC_AIRBORNE)} += w if {_s(L.S_MODE)} != 0.0 else 0.0")
+    for j in range(3):
+        out += [f"qq = aw{j} * aw{j}", f"{_s(a + ACC_AW4 + j)} += w * (qq * qq)",
+                f"{_s(a + ACC_AW_PEAK + j)} = max({_s(a + ACC_AW_PEAK + j)}, w * abs(aw{j}))"]
+    for i in range(4):
+        out += [
+            f"{_s(a + ACC_TRAVEL + i)} = max({_s(a + ACC_TRAVEL + i)}, w * abs({_s(L.S_TR + i)}))",
+            f"e = {_s(L.S_EXT + i)}",
+            f"fd = -f0{i} if (liftoff and e > d0{i}) else -kt{i} * e",
+            f"{_s(a + ACC_TYRE2)} += w * (fd * fd)",
+        ]
+    out += _load_state()
+    out += [f"um{i} = {_s(L.S_UM + i)}" for i in range(4)]
+    out += ["s0 = f0 + f1", "s1 = f2 + f3", "s2 = um0 + um1", "s3 = um2 + um3",
+            "a0 = f0 - f1", "a1 = f2 - f3", "a2 = um0 - um1", "a3 = um2 - um3"]
+    for r in range(N_SYM):
+        q = [f"ps{r}_{c} * x{c}" for c in range(N_SYM)]
+        g = [f"gs{r}_{c} * s{c}" for c in range(4)]
+        out.append(
+            f"{_s(L.S_X + r)} = ((({q[0]} + {q[1]}) + ({q[2]} + {q[3]})) + (({q[4]} + {q[5]}) "
+            f"+ ({q[6]} + {q[7]}))) + ((({g[0]} + {g[1]}) + ({g[2]} + {g[3]})) + ri{r})")
+    for r in range(N_ANTI):
+        q = [f"pa{r}_{c} * x{N_SYM + c}" for c in range(N_ANTI)]
+        g = [f"ga{r}_{c} * a{c}" for c in range(4)]
+        out.append(
+            f"{_s(L.S_X + N_SYM + r)} = ((({q[0]} + {q[1]}) + ({q[2]} + {q[3]})) + (({q[4]} "
+            f"+ {q[5]}) + ri{N_SYM + r})) + (({g[0]} + {g[1]}) + ({g[2]} + {g[3]}))")
+    out += [f"{_s(L.S_F + i)} = decay * f{i} + lgain * um{i}" for i in range(4)]
+    return out
+
+
+# ------------------------------------------------------------------------ the function
+def _loop(body: list[str], indent: str, uses_q: bool = True) -> list[str]:
+    head = [f"{indent}for l in range({W}):", f"{indent}    o = sb + np.uint64(l)"]
+    return head + [f"{indent}    {line}" for line in body]
+
+
+def _constants() -> list[str]:
+    out = []
+    for r in range(N_SYM):
+        out += [f"ps{r}_{c} = phi_s[{r}, {c}]" for c in range(N_SYM)]
+        out += [f"gs{r}_{c} = gam_s[{r}, {c}]" for c in range(4)]
+    for r in range(N_ANTI):
+        out += [f"pa{r}_{c} = phi_a[{r}, {c}]" for c in range(N_ANTI)]
+        out += [f"ga{r}_{c} = gam_a[{r}, {c}]" for c in range(4)]
+    for name, arr, n in (("sk", "sos_k", L.SOS_K), ("se", "sos_e", L.SOS_E)):
+        for s in range(n):
+            out += [f"{name}{s}b0 = {arr}[{s}, 0]", f"{name}{s}b1 = {arr}[{s}, 1]",
+                    f"{name}{s}b2 = {arr}[{s}, 2]", f"{name}{s}a1 = {arr}[{s}, 4]",
+                    f"{name}{s}a2 = {arr}[{s}, 5]"]
+    for i in range(4):
+        out += [f"cx{i} = corner[CR_X, {i}]", f"cy{i} = corner[CR_Y, {i}]",
+                f"ks{i} = corner[CR_KS, {i}]", f"cs{i} = corner[CR_CS, {i}]",
+                f"kt{i} = corner[CR_KT, {i}]", f"f0{i} = corner[CR_F0, {i}]",
+                f"d0{i} = corner[CR_D0, {i}]",
+                f"tt{i} = DIVERGED_TYRE_FACTOR * corner[CR_D0, {i}]"]
+    return out
+
+
+_HEADER = '''"""The fused ride kernel: GENERATED by evride.suspension._codegen, do not edit.
+
+Regenerate with ``python -m evride.suspension._codegen`` after changing the generator or the
+lane layout (:mod:`._lanes`); tests/unit/test_codegen.py checks that this file is current.
+One chunk of candidates, in blocks of {W} lanes; each stage of a step is one loop over the
+lanes of a block with a straight-line body, which LLVM vectorises. The step is described in
+the notes of :mod:`.kernel`.
+"""
+
+# ruff: noqa: E501
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK
+from ._lanes import (
+    DIVERGED_ACCEL_M_S2,
+    DIVERGED_TRAVEL_M,
+    DIVERGED_TYRE_FACTOR,
+    NS,
+    SOS_E,
+    SOS_K,
+    W,
+    copy_acc,
+    dense_commit,
+    dense_update,
+    flush_interval,
+    freeze,
+    gather,
+    keep_old,
+    mark_diverged,
+    pack,
+    record_row,
+    road_increment,
+)
+from .layout import (
+    A_EM,
+    A_ETA_BACK,
+    A_ETA_C,
+    A_ETA_G,
+    A_FLIM,
+    A_INV_ETA_C,
+    A_INV_ETA_M,
+    A_INV_KF,
+    A_PLIM,
+    A_R,
+    A_RATE,
+    BODY_IX,
+    BODY_IY,
+    BODY_MS,
+    CR_CS,
+    CR_D0,
+    CR_F0,
+    CR_KS,
+    CR_KT,
+    CR_X,
+    CR_Y,
+    FZ_STEPS,
+    N_PLANT,
+)
+
+__all__ = ["run_chunk"]
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
+def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compiled
+    """Advance chunk ``ch`` of the candidates over the whole cycle (one thread)."""
+    z_road = road.z_road
+    seg_index = road.seg_index
+    seg_dt = road.seg_dt
+    phi_s = plant.phi_s
+    gam_s = plant.gam_s
+    phi_a = plant.phi_a
+    gam_a = plant.gam_a
+    corner = plant.corner
+    body = plant.body
+    liftoff = plant.liftoff
+    sym_ok = plant.sym_ok
+    decay = plant.lag_decay
+    lgain = 1.0 - decay
+    kind = ctrl.kind
+    pair = ctrl.pair
+    surfaces = ctrl.surfaces
+    sos_k = run.sos_k
+    sos_e = run.sos_e
+    dt = run.dt
+    rec_stride = run.rec_stride
+    rec = out.rec
+    n_steps = z_road.shape[0] - 1
+    if sos_k.shape[0] != SOS_K or sos_e.shape[0] != SOS_E:
+        raise ValueError("the fused kernel is generated for 4 Wk and 3 We sections")
+    c0 = run.chunk_bounds[ch]
+    pc = run.chunk_bounds[ch + 1] - c0
+    nblk = (pc + W - 1) // W
+    active = kind != PASSIVE
+    fuzzy = kind == FUZZY
+    hp_on = fuzzy and pair == 2
+    f_lim = act[A_FLIM]
+    rate_step = act[A_RATE]
+    rate_on = rate_step < np.inf
+    p_lim = act[A_PLIM]
+    power_on = p_lim < np.inf
+    em = act[A_EM] != 0.0
+    inv_eta_m = act[A_INV_ETA_M]
+    eta_g = act[A_ETA_G]
+    inv_kf = act[A_INV_KF]
+    r_ohm = act[A_R]
+    inv_eta_c = act[A_INV_ETA_C]
+    eta_back = act[A_ETA_BACK]
+    r_em = act[A_R] * (act[A_INV_KF] * act[A_INV_KF])
+    a4 = 4.0 * r_em * (act[A_ETA_C] * p_lim)
+    a2 = 2.0 * (act[A_ETA_C] * p_lim)
+    inv_2r = 0.5 / r_em
+    pe = p_lim / act[A_INV_ETA_M]
+    hb0 = ctrl.hp[0]
+    hb1 = ctrl.hp[1]
+    ha1 = ctrl.hp[2]
+    inv_ms = 1.0 / body[BODY_MS]
+    inv_iy = 1.0 / body[BODY_IY]
+    inv_ix = 1.0 / body[BODY_IX]
+    flat = surfaces.reshape(surfaces.size)
+    row_len = float(surfaces.shape[2])
+    m2i = 2 * (int(surfaces[c0, 0, FZ_STEPS]) + 1) if fuzzy else 0
+
+    S = np.zeros(nblk * NS * W)
+    pack(S, plant.x0, fuzzy, kind == LQR, ctrl.c_sky, surfaces, ctrl.inv_vs, ctrl.inv_as,
+         ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, f_lim, c0, pc, nblk)
+'''
+
+_STEP_HEAD = '''
+    zk = np.zeros(4)
+    zk1 = np.zeros(4)
+    rinc = np.zeros(N_PLANT)
+    n_dead = 0
+    cur_seg = seg_index[0] if n_steps > 0 else 0
+    record = rec_stride > 0 and ch == 0
+    for k in range(n_steps):
+        for j in range(4):
+            zk[j] = z_road[k, j]
+            zk1[j] = z_road[k + 1, j]
+        seg = seg_index[k]
+        if seg != cur_seg:
+            flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
+            cur_seg = seg
+        zr0 = zk[0]
+        zr1 = zk[1]
+        zr2 = zk[2]
+        zr3 = zk[3]
+        road_increment(plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1, rinc)
+'''
+
+_STEP_MID = '''
+        first = k == 0
+        ext_on = run.extrapolate and k > 0
+        rec_now = record and k % rec_stride == 0
+        for b in range(nblk):
+            sb = np.uint64(b * NS * W)
+            n_air = 0
+            n_bad = 0
+'''
+
+_TAIL = '''
+    if n_steps > 0:
+        flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
+    copy_acc(S, nblk, pc, c0, out.acc)
+'''
+
+
+def generate() -> str:
+    """The source text of :mod:`._fused`."""
+    lines = [_HEADER.replace("{W}", str(W)).rstrip("\n")]
+    lines += ["    " + c for c in _constants()]
+    lines.append(_STEP_HEAD.rstrip("\n"))
+    lines += [f"        ri{r} = rinc[{r}]" for r in range(N_PLANT)]
+    lines.append(_STEP_MID.rstrip("\n"))
+    i3 = " " * 12
+    i4 = " " * 16
+    # stage loop A: outputs, divergence and the command, one variant per controller
+    base = _load_state() + _outputs()
+    variants = [
+        ("kind == PASSIVE", base, False),
+        ("kind == SKYHOOK", base + _skyhook(), True),
+        ("kind == LQR", base + _lqr(), True),
+        ("pair == 0", base + _fuzzy_place(0), True),
+        ("pair == 1", base + _fuzzy_place(1), True),
+    ]
+    for n, (cond, body, uses_q) in enumerate(variants):
+        lines.append(f"{i3}{'if' if n == 0 else 'elif'} {cond}:")
+        lines += _loop(body, i4, uses_q)
+    lines.append(f"{i3}else:")
+    lines += _loop(base + _highpass() + _fuzzy_place(2), i4)
+    lines += [
+        f"{i3}if not liftoff:",
+        f"{i3}    n_air = 0",
+        f"{i3}if n_bad > 0:",
+        f"{i3}    n_dead += mark_diverged(S, sb, b, pc, c0, k, out.diverged, out.div_step)",
+        f"{i3}if active:",
+        f"{i3}    if fuzzy:",
+        f"{i3}        gather(S, sb, flat, m2i)",
+    ]
+    i5 = " " * 20
+    lines.append(f"{i4}if fuzzy:")
+    lines += _loop(_hold(True), i5)
+    lines.append(f"{i4}else:")
+    lines += _loop(_hold(False), i5)
+    lines.append(f"{i4}if power_on and em:")
+    lines += _loop(_power_limit(True), i5, False)
+    lines.append(f"{i4}elif power_on:")
+    lines += _loop(_power_limit(False), i5, False)
+    lines.append(f"{i4}if em:")
+    lines += _loop(_metering(True), i5, False)
+    lines.append(f"{i4}else:")
+    lines += _loop(_metering(False), i5, False)
+    lines += [
+        f"{i3}dense = n_air > 0 or not sym_ok",
+        f"{i3}mask = 0",
+        f"{i3}if dense:",
+        f"{i3}    mask = dense_update(S, sb, sym_ok, liftoff, plant.phi_m, plant.gu_m, "
+        "plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1)",
+        f"{i3}if rec_now and b == 0:",
+        f"{i3}    keep_old(S, sb)",
+    ]
+    lines += _loop(_rest(), i3, False)
+    lines += [
+        f"{i3}if dense:",
+        f"{i3}    dense_commit(S, sb, mask)",
+        f"{i3}if rec_now and b == 0:",
+        f"{i3}    record_row(rec[k // rec_stride], S, zk, corner, liftoff, act, hp_on)",
+        f"{i3}if n_dead > 0:",
+        f"{i3}    freeze(S, sb, hp_on)",
+    ]
+    lines.append(_TAIL.rstrip("\n"))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Write :mod:`._fused` (``--check``: exit 1 if the checked-in file is stale)."""
+    argv = sys.argv[1:] if argv is None else argv
+    text = generate()
+    if "--check" in argv:
+        current = TARGET.read_text(encoding="utf-8") if TARGET.exists() else ""
+        return 0 if current == text else 1
+    TARGET.write_text(text, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
