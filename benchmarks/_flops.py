@@ -1,7 +1,8 @@
 """Floating-point operations per candidate-step of the ride kernel, counted by construction.
 
-The count follows the source of :mod:`evride.suspension.kernel` stage by stage (the table
-below is the one in benchmarks/README.md, "Flop count"). Conventions:
+The count follows the generated stages of the fused kernel (:mod:`evride.suspension._codegen`,
+the same arithmetic as the staged kernel before it) stage by stage (the table below is the one
+in benchmarks/README.md, "Flop count"). Conventions:
 
 * one flop per IEEE add, subtract, multiply, divide or square root as written in the
   source (a fused multiply-add, where the compiler is allowed one, still counts 2);
@@ -10,6 +11,8 @@ below is the one in benchmarks/README.md, "Flop count"). Conventions:
 * of an ``a if c else b`` select the arithmetic of one side is counted;
 * work done once per chunk and step (the shared road increment of contact mode 0) is
   divided by the chunk width; work done once per chunk (packing tables) is not counted;
+* arithmetic of a limit that is not set is not counted (the fused hold stage also forms the
+  slew-limited candidate, 8 flops, when no slew limit is set, and selects it away);
 * contact mode 0 only (every wheel on the road: the class A-D roads of the study); a
   candidate in another mode takes the dense update (not counted here).
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import ast
+
 from evride.suspension import _codegen, _lanes
 
 
@@ -19,3 +21,19 @@ def test_sections_match_the_iso_filters() -> None:
     for dt in (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3):
         assert weighting_sos("Wk", dt).shape[0] == _lanes.SOS_K
         assert weighting_sos("We", dt).shape[0] == _lanes.SOS_E
+
+
+def test_no_lane_loop_reassigns_a_chunk_constant() -> None:
+    # The generated function is one scope: a lane loop that assigns a name of the preamble
+    # (say the power limit's a2) silently changes that constant for every later stage.
+    fn = next(n for n in ast.parse(_codegen.generate()).body if isinstance(n, ast.FunctionDef))
+
+    def stores(node: ast.AST) -> set[str]:
+        return {n.id for n in ast.walk(node)
+                if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+
+    preamble = set().union(*(stores(s) for s in fn.body if not isinstance(s, ast.For)))
+    lanes = set().union(*(stores(n) for n in ast.walk(fn) if isinstance(n, ast.For)
+                          and isinstance(n.target, ast.Name) and n.target.id == "l"))
+    assert preamble, "no preamble found"
+    assert not preamble & lanes, sorted(preamble & lanes)

@@ -8,7 +8,7 @@ from evride import _corners
 from evride.control import fuzzy
 from evride.cycles import DriveCycle
 from evride.params import get_parameter_set
-from evride.suspension import fullcar, kernel, layout, reference, theory
+from evride.suspension import _lanes, fullcar, layout, reference, theory
 from evride.suspension.discretize import kernel_transform
 from evride.suspension.ride import _actuator_array, prepare_ride
 
@@ -99,6 +99,6 @@ def test_fuzzy_table_header_is_what_control_tables_writes() -> None:
 def test_one_corner_order() -> None:
     from evride import report
 
-    for mod in (layout, fullcar, kernel, theory, reference, report):
+    for mod in (layout, fullcar, _lanes, theory, reference, report):
         assert mod.CORNERS is _corners.CORNERS
     assert _corners.CORNERS == ("FL", "FR", "RL", "RR")

@@ -332,17 +332,19 @@ def _rest() -> list[str]:
         ]
     out += _load_state()
     out += [f"um{i} = {_s(L.S_UM + i)}" for i in range(4)]
-    out += ["s0 = f0 + f1", "s1 = f2 + f3", "s2 = um0 + um1", "s3 = um2 + um3",
-            "a0 = f0 - f1", "a1 = f2 - f3", "a2 = um0 - um1", "a3 = um2 - um3"]
+    # sy*, an*: the block inputs (names of their own: this is one function, and a2, say, is
+    # also a constant of the power limit)
+    out += ["sy0 = f0 + f1", "sy1 = f2 + f3", "sy2 = um0 + um1", "sy3 = um2 + um3",
+            "an0 = f0 - f1", "an1 = f2 - f3", "an2 = um0 - um1", "an3 = um2 - um3"]
     for r in range(N_SYM):
         q = [f"ps{r}_{c} * x{c}" for c in range(N_SYM)]
-        g = [f"gs{r}_{c} * s{c}" for c in range(4)]
+        g = [f"gs{r}_{c} * sy{c}" for c in range(4)]
         out.append(
             f"{_s(L.S_X + r)} = ((({q[0]} + {q[1]}) + ({q[2]} + {q[3]})) + (({q[4]} + {q[5]}) "
             f"+ ({q[6]} + {q[7]}))) + ((({g[0]} + {g[1]}) + ({g[2]} + {g[3]})) + ri{r})")
     for r in range(N_ANTI):
         q = [f"pa{r}_{c} * x{N_SYM + c}" for c in range(N_ANTI)]
-        g = [f"ga{r}_{c} * a{c}" for c in range(4)]
+        g = [f"ga{r}_{c} * an{c}" for c in range(4)]
         out.append(
             f"{_s(L.S_X + N_SYM + r)} = ((({q[0]} + {q[1]}) + ({q[2]} + {q[3]})) + (({q[4]} "
             f"+ {q[5]}) + ri{N_SYM + r})) + (({g[0]} + {g[1]}) + ({g[2]} + {g[3]}))")
