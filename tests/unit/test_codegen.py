@@ -24,16 +24,53 @@ def test_sections_match_the_iso_filters() -> None:
 
 
 def test_no_lane_loop_reassigns_a_chunk_constant() -> None:
-    # The generated function is one scope: a lane loop that assigns a name of the preamble
-    # (say the power limit's a2) silently changes that constant for every later stage.
-    fn = next(n for n in ast.parse(_codegen.generate()).body if isinstance(n, ast.FunctionDef))
-
+    # Each generated stage is one scope: a lane loop that assigns a name its preamble loaded
+    # (say the power limit's a2) silently changes that constant for the rest of the stage.
     def stores(node: ast.AST) -> set[str]:
         return {n.id for n in ast.walk(node)
                 if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
 
-    preamble = set().union(*(stores(s) for s in fn.body if not isinstance(s, ast.For)))
-    lanes = set().union(*(stores(n) for n in ast.walk(fn) if isinstance(n, ast.For)
-                          and isinstance(n.target, ast.Name) and n.target.id == "l"))
-    assert preamble, "no preamble found"
-    assert not preamble & lanes, sorted(preamble & lanes)
+    stages = [n for n in ast.parse(_codegen.generate()).body if isinstance(n, ast.FunctionDef)]
+    assert len(stages) == len(_codegen._stages()) + 1  # the stages and run_chunk
+    for fn in stages:
+        preamble = set().union(*(stores(s) for s in fn.body if not isinstance(s, ast.For)))
+        preamble -= {"n_air", "n_bad"}  # the stage's counters, summed over the lanes
+        lanes = set().union(*(stores(n) for n in ast.walk(fn) if isinstance(n, ast.For)
+                              and isinstance(n.target, ast.Name) and n.target.id == "l"))
+        assert not preamble & lanes, (fn.name, sorted(preamble & lanes))
+
+
+def test_constants_are_filled_in_the_generator_order() -> None:
+    # The stages load K[i] by the generator's index; _lanes.fill_constants fills K with loops.
+    # Each entry must be the generator's expression, evaluated on the same arrays.
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from evride.suspension import layout
+
+    rng = np.random.default_rng(3)
+    plant = SimpleNamespace(phi_s=rng.normal(size=(8, 8)), gam_s=rng.normal(size=(8, 4)),
+                            phi_a=rng.normal(size=(6, 6)), gam_a=rng.normal(size=(6, 4)),
+                            lag_decay=0.37, liftoff=True)
+    run = SimpleNamespace(sos_k=rng.normal(size=(_lanes.SOS_K, 6)),
+                          sos_e=rng.normal(size=(_lanes.SOS_E, 6)))
+    corner = rng.uniform(0.5, 2.0, size=(layout.CORNER_ROWS, 4))
+    body = rng.uniform(100.0, 2000.0, size=layout.N_BODY)
+    act = rng.uniform(0.5, 2.0, size=layout.N_ACT)
+    act[layout.A_RATE] = np.inf  # a flag entry: rate_on must come out 0.0
+    ctrl = SimpleNamespace(hp=rng.normal(size=3), pair=2)
+    surfaces = np.zeros((1, layout.FZ_TABLE_ROWS, 242))
+    table = _codegen._constant_table()
+    K = np.full(len(table), np.nan)
+    n = _lanes.fill_constants(K, plant.phi_s, plant.gam_s, plant.phi_a, plant.gam_a, run.sos_k,
+                              run.sos_e, corner, body, act, ctrl.hp, plant.lag_decay,
+                              float(surfaces.shape[2]), plant.liftoff, ctrl.pair)
+    assert n == len(table)
+    names = {k: getattr(layout, k) for k in dir(layout) if k.isupper()}
+    names |= {"np": np, "plant": plant, "run": run, "corner": corner, "body": body, "act": act,
+              "ctrl": ctrl, "surfaces": surfaces,
+              "DIVERGED_TYRE_FACTOR": _lanes.DIVERGED_TYRE_FACTOR}
+    for k, (name, expr) in enumerate(table):
+        want = eval(expr, names)  # the generator's own expressions
+        assert K[k] == want, (k, name, expr)

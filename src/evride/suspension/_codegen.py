@@ -17,6 +17,7 @@ step.
 
 from __future__ import annotations
 
+import ast
 import sys
 from pathlib import Path
 
@@ -63,6 +64,7 @@ from .layout import (
 
 W = L.W
 TARGET = Path(__file__).with_name("_fused.py")
+TEMPLATE = Path(__file__).with_name("_fused_template.txt")
 
 
 def _s(row: int) -> str:
@@ -156,9 +158,20 @@ def _lqr() -> list[str]:
     return out
 
 
-def _fuzzy_place(pair: int) -> list[str]:
+def _fuzzy_inputs() -> list[str]:
+    """The input pair of each corner, chosen by value (``pair``, a chunk constant): one stage
+    for the three pairs keeps the compile short; the high-pass runs for every pair (its
+    coefficients are zero unless pair 2 is chosen, and nothing else reads it)."""
+    out = ["sel1 = pair == 1.0", "sel2 = pair == 2.0"]
+    for i in range(4):
+        out += [f"pi{i} = hy{i} if sel2 else (tr{i} if sel1 else vb{i})",
+                f"pj{i} = vb{i} if sel2 else (rv{i} if sel1 else dd{i})"]
+    return out
+
+
+def _fuzzy_place() -> list[str]:
     """Cell, triangle and weights of the four lookups (kernel 0.2 _fuzzy_axis/_fuzzy_place)."""
-    ins = {0: ("vb", "dd"), 1: ("tr", "rv"), 2: ("hy", "vb")}[pair]
+    ins = ("pi", "pj")
     used = [*range(FZ_BP[0], FZ_BP[1] + 5), FZ_STEPS, *range(FZ_SCALE[0], FZ_SCALE[0] + 6),
             *range(FZ_SCALE[1], FZ_SCALE[1] + 6)]
     out = [f"z{r} = {_q(L.Q_FZ + r)}" for r in used]
@@ -352,267 +365,130 @@ def _rest() -> list[str]:
     return out
 
 
-# ------------------------------------------------------------------------ the function
-def _loop(body: list[str], indent: str, uses_q: bool = True) -> list[str]:
-    head = [f"{indent}for l in range({W}):", f"{indent}    o = sb + np.uint64(l)"]
-    return head + [f"{indent}    {line}" for line in body]
-
-
-def _constants() -> list[str]:
-    out = []
+# ------------------------------------------------------------------------ the functions
+def _constant_table() -> list[tuple[str, str]]:
+    """(name, expression) of every chunk constant: the entries of ``K``, filled once per chunk
+    from the kernel's arrays and loaded by each stage function at its start."""
+    out: list[tuple[str, str]] = []
     for r in range(N_SYM):
-        out += [f"ps{r}_{c} = phi_s[{r}, {c}]" for c in range(N_SYM)]
-        out += [f"gs{r}_{c} = gam_s[{r}, {c}]" for c in range(4)]
+        out += [(f"ps{r}_{c}", f"plant.phi_s[{r}, {c}]") for c in range(N_SYM)]
+        out += [(f"gs{r}_{c}", f"plant.gam_s[{r}, {c}]") for c in range(4)]
     for r in range(N_ANTI):
-        out += [f"pa{r}_{c} = phi_a[{r}, {c}]" for c in range(N_ANTI)]
-        out += [f"ga{r}_{c} = gam_a[{r}, {c}]" for c in range(4)]
-    for name, arr, n in (("sk", "sos_k", L.SOS_K), ("se", "sos_e", L.SOS_E)):
+        out += [(f"pa{r}_{c}", f"plant.phi_a[{r}, {c}]") for c in range(N_ANTI)]
+        out += [(f"ga{r}_{c}", f"plant.gam_a[{r}, {c}]") for c in range(4)]
+    for name, arr, n in (("sk", "run.sos_k", L.SOS_K), ("se", "run.sos_e", L.SOS_E)):
         for s in range(n):
-            out += [f"{name}{s}b0 = {arr}[{s}, 0]", f"{name}{s}b1 = {arr}[{s}, 1]",
-                    f"{name}{s}b2 = {arr}[{s}, 2]", f"{name}{s}a1 = {arr}[{s}, 4]",
-                    f"{name}{s}a2 = {arr}[{s}, 5]"]
+            out += [(f"{name}{s}b0", f"{arr}[{s}, 0]"), (f"{name}{s}b1", f"{arr}[{s}, 1]"),
+                    (f"{name}{s}b2", f"{arr}[{s}, 2]"), (f"{name}{s}a1", f"{arr}[{s}, 4]"),
+                    (f"{name}{s}a2", f"{arr}[{s}, 5]")]
     for i in range(4):
-        out += [f"cx{i} = corner[CR_X, {i}]", f"cy{i} = corner[CR_Y, {i}]",
-                f"ks{i} = corner[CR_KS, {i}]", f"cs{i} = corner[CR_CS, {i}]",
-                f"kt{i} = corner[CR_KT, {i}]", f"f0{i} = corner[CR_F0, {i}]",
-                f"d0{i} = corner[CR_D0, {i}]",
-                f"tt{i} = DIVERGED_TYRE_FACTOR * corner[CR_D0, {i}]"]
+        out += [(f"cx{i}", f"corner[CR_X, {i}]"), (f"cy{i}", f"corner[CR_Y, {i}]"),
+                (f"ks{i}", f"corner[CR_KS, {i}]"), (f"cs{i}", f"corner[CR_CS, {i}]"),
+                (f"kt{i}", f"corner[CR_KT, {i}]"), (f"f0{i}", f"corner[CR_F0, {i}]"),
+                (f"d0{i}", f"corner[CR_D0, {i}]"),
+                (f"tt{i}", f"DIVERGED_TYRE_FACTOR * corner[CR_D0, {i}]")]
+    out += [
+        ("inv_ms", "1.0 / body[BODY_MS]"), ("inv_iy", "1.0 / body[BODY_IY]"),
+        ("inv_ix", "1.0 / body[BODY_IX]"),
+        ("decay", "plant.lag_decay"), ("lgain", "1.0 - plant.lag_decay"),
+        ("f_lim", "act[A_FLIM]"), ("rate_step", "act[A_RATE]"),
+        ("rate_on", "1.0 if act[A_RATE] < np.inf else 0.0"),
+        ("p_lim", "act[A_PLIM]"), ("inv_eta_m", "act[A_INV_ETA_M]"), ("eta_g", "act[A_ETA_G]"),
+        ("inv_kf", "act[A_INV_KF]"), ("r_ohm", "act[A_R]"), ("inv_eta_c", "act[A_INV_ETA_C]"),
+        ("eta_back", "act[A_ETA_BACK]"),
+        # the electromagnetic power limit's constants, formed as kernel 0.2 formed them
+        ("a4", "4.0 * (act[A_R] * (act[A_INV_KF] * act[A_INV_KF])) * (act[A_ETA_C] "
+         "* act[A_PLIM])"),
+        ("a2", "2.0 * (act[A_ETA_C] * act[A_PLIM])"),
+        ("inv_2r", "0.5 / (act[A_R] * (act[A_INV_KF] * act[A_INV_KF]))"),
+        ("pe", "act[A_PLIM] / act[A_INV_ETA_M]"),
+        ("hb0", "ctrl.hp[0]"), ("hb1", "ctrl.hp[1]"), ("ha1", "ctrl.hp[2]"),
+        ("row_len", "float(surfaces.shape[2])"), ("pair", "float(ctrl.pair)"),
+        ("liftoff", "1.0 if plant.liftoff else 0.0"),
+        # the same order as _lanes.fill_constants, which fills K (tests/unit/test_codegen.py)
+    ]
     return out
 
 
-_HEADER = '''"""The fused ride kernel: GENERATED by evride.suspension._codegen, do not edit.
-
-Regenerate with ``python -m evride.suspension._codegen`` after changing the generator or the
-lane layout (:mod:`._lanes`); tests/unit/test_codegen.py checks that this file is current.
-One chunk of candidates, in blocks of {W} lanes; each stage of a step is one loop over the
-lanes of a block with a straight-line body, which LLVM vectorises. The step is described in
-the notes of :mod:`.kernel`.
-"""
-
-# ruff: noqa: E501
-from __future__ import annotations
-
-import numba as nb
-import numpy as np
-
-from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK
-from ._lanes import (
-    DIVERGED_ACCEL_M_S2,
-    DIVERGED_TRAVEL_M,
-    DIVERGED_TYRE_FACTOR,
-    NS,
-    SOS_E,
-    SOS_K,
-    W,
-    copy_acc,
-    dense_commit,
-    dense_update,
-    flush_interval,
-    freeze,
-    gather,
-    keep_old,
-    mark_diverged,
-    pack,
-    record_row,
-    road_increment,
-)
-from .layout import (
-    A_EM,
-    A_ETA_BACK,
-    A_ETA_C,
-    A_ETA_G,
-    A_FLIM,
-    A_INV_ETA_C,
-    A_INV_ETA_M,
-    A_INV_KF,
-    A_PLIM,
-    A_R,
-    A_RATE,
-    BODY_IX,
-    BODY_IY,
-    BODY_MS,
-    CR_CS,
-    CR_D0,
-    CR_F0,
-    CR_KS,
-    CR_KT,
-    CR_X,
-    CR_Y,
-    FZ_STEPS,
-    N_PLANT,
-)
-
-__all__ = ["run_chunk"]
+_BOOLS = ("rate_on", "liftoff")   # stored in K as 1.0 / 0.0
+_ARGS = ("first", "ext_on")       # per-step flags, arguments of every stage
+_KNOWN = {"S", "o", "np", "max", "min", "abs", "float", "n_air", "n_bad",
+          "DIVERGED_TRAVEL_M", "DIVERGED_ACCEL_M_S2"}
 
 
-@nb.njit(cache=True, nogil=True, boundscheck=False, error_model="numpy")
-def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compiled
-    """Advance chunk ``ch`` of the candidates over the whole cycle (one thread)."""
-    z_road = road.z_road
-    seg_index = road.seg_index
-    seg_dt = road.seg_dt
-    phi_s = plant.phi_s
-    gam_s = plant.gam_s
-    phi_a = plant.phi_a
-    gam_a = plant.gam_a
-    corner = plant.corner
-    body = plant.body
-    liftoff = plant.liftoff
-    sym_ok = plant.sym_ok
-    decay = plant.lag_decay
-    lgain = 1.0 - decay
-    kind = ctrl.kind
-    pair = ctrl.pair
-    surfaces = ctrl.surfaces
-    sos_k = run.sos_k
-    sos_e = run.sos_e
-    dt = run.dt
-    rec_stride = run.rec_stride
-    rec = out.rec
-    n_steps = z_road.shape[0] - 1
-    if sos_k.shape[0] != SOS_K or sos_e.shape[0] != SOS_E:
-        raise ValueError("the fused kernel is generated for 4 Wk and 3 We sections")
-    c0 = run.chunk_bounds[ch]
-    pc = run.chunk_bounds[ch + 1] - c0
-    nblk = (pc + W - 1) // W
-    active = kind != PASSIVE
-    fuzzy = kind == FUZZY
-    hp_on = fuzzy and pair == 2
-    f_lim = act[A_FLIM]
-    rate_step = act[A_RATE]
-    rate_on = rate_step < np.inf
-    p_lim = act[A_PLIM]
-    power_on = p_lim < np.inf
-    em = act[A_EM] != 0.0
-    inv_eta_m = act[A_INV_ETA_M]
-    eta_g = act[A_ETA_G]
-    inv_kf = act[A_INV_KF]
-    r_ohm = act[A_R]
-    inv_eta_c = act[A_INV_ETA_C]
-    eta_back = act[A_ETA_BACK]
-    r_em = act[A_R] * (act[A_INV_KF] * act[A_INV_KF])
-    a4 = 4.0 * r_em * (act[A_ETA_C] * p_lim)
-    a2 = 2.0 * (act[A_ETA_C] * p_lim)
-    inv_2r = 0.5 / r_em
-    pe = p_lim / act[A_INV_ETA_M]
-    hb0 = ctrl.hp[0]
-    hb1 = ctrl.hp[1]
-    ha1 = ctrl.hp[2]
-    inv_ms = 1.0 / body[BODY_MS]
-    inv_iy = 1.0 / body[BODY_IY]
-    inv_ix = 1.0 / body[BODY_IX]
-    flat = surfaces.reshape(surfaces.size)
-    row_len = float(surfaces.shape[2])
-    m2i = 2 * (int(surfaces[c0, 0, FZ_STEPS]) + 1) if fuzzy else 0
+def _free_names(body: list[str]) -> list[str]:
+    """Names a stage body reads before assigning them (or never assigns), in first-use order."""
+    free: list[str] = []
+    stored: set[str] = set()
+    for stmt in ast.parse("\n".join(body)).body:
+        for n in ast.walk(stmt):
+            if (isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load) and n.id not in stored
+                    and n.id not in _KNOWN and n.id not in free):
+                free.append(n.id)
+        stored |= {n.id for n in ast.walk(stmt)
+                   if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+    return free
 
-    S = np.zeros(nblk * NS * W)
-    pack(S, plant.x0, fuzzy, kind == LQR, ctrl.c_sky, surfaces, ctrl.inv_vs, ctrl.inv_as,
-         ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, f_lim, c0, pc, nblk)
-'''
 
-_STEP_HEAD = '''
-    zk = np.zeros(4)
-    zk1 = np.zeros(4)
-    rinc = np.zeros(N_PLANT)
-    n_dead = 0
-    cur_seg = seg_index[0] if n_steps > 0 else 0
-    record = rec_stride > 0 and ch == 0
-    for k in range(n_steps):
-        for j in range(4):
-            zk[j] = z_road[k, j]
-            zk1[j] = z_road[k + 1, j]
-        seg = seg_index[k]
-        if seg != cur_seg:
-            flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
-            cur_seg = seg
-        zr0 = zk[0]
-        zr1 = zk[1]
-        zr2 = zk[2]
-        zr3 = zk[3]
-        road_increment(plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1, rinc)
-'''
+def _stage(name: str, doc: str, body: list[str], counts: bool) -> list[str]:
+    """One stage as its own compiled function over every block of the chunk.
 
-_STEP_MID = '''
-        first = k == 0
-        ext_on = run.extrapolate and k > 0
-        rec_now = record and k % rec_stride == 0
-        for b in range(nblk):
-            sb = np.uint64(b * NS * W)
-            n_air = 0
-            n_bad = 0
-'''
+    One function per stage, not one for the whole step: LLVM's time on one huge function
+    grows faster than its size (99 s of cold compile for the step as a single function,
+    against 1–3 s per stage compiled alone).
+    """
+    index = {n: k for k, (n, _) in enumerate(_constant_table())}
+    pre = []
+    for n in _free_names(body):
+        if n in _ARGS:
+            continue
+        if n in index:
+            pre.append(f"{n} = K[{index[n]}] != 0.0" if n in _BOOLS else f"{n} = K[{index[n]}]")
+        elif n.startswith("zr") and n[2:].isdigit():
+            pre.append(f"{n} = zk[{n[2:]}]")
+        elif n.startswith("ri") and n[2:].isdigit():
+            pre.append(f"{n} = rinc[{n[2:]}]")
+        else:
+            raise ValueError(f"stage {name}: no source for {n!r}")
+    out = ["", "", "@nb.njit(**_JIT)",
+           f"def {name}(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled",
+           f'    """{doc}"""']
+    out += ["    " + line for line in pre]
+    if counts:
+        out += ["    n_air = 0", "    n_bad = 0"]
+    out += ["    for b in range(nblk):", f"        sb = np.uint64(b * {L.NS * W})",
+            f"        for l in range({W}):", "            o = sb + np.uint64(l)"]
+    out += ["            " + line for line in body]
+    out.append("    return n_air, n_bad" if counts else "    return 0")
+    return out
 
-_TAIL = '''
-    if n_steps > 0:
-        flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
-    copy_acc(S, nblk, pc, c0, out.acc)
-'''
+
+def _stages() -> list[tuple[str, str, list[str], bool]]:
+    base = _load_state() + _outputs()
+    return [
+        ("a_passive", "Outputs and divergence of x_k (passive).", base, True),
+        ("a_skyhook", "Outputs, divergence, skyhook command.", base + _skyhook(), True),
+        ("a_lqr", "Outputs, divergence, LQR command.", base + _lqr(), True),
+        ("a_fuzzy", "Outputs, divergence, high-pass, fuzzy placement (every input pair).",
+         base + _highpass() + _fuzzy_inputs() + _fuzzy_place(), True),
+        ("h_fuzzy", "Fuzzy division, held value, force clip, slew limit.", _hold(True), False),
+        ("h_plain", "Held value, force clip, slew limit.", _hold(False), False),
+        ("l_em", "Power limit, electromagnetic model.", _power_limit(True), False),
+        ("l_ideal", "Power limit, ideal model.", _power_limit(False), False),
+        ("m_em", "Metering, electromagnetic model.", _metering(True), False),
+        ("m_ideal", "Metering, ideal model.", _metering(False), False),
+        ("rest", "ISO filters, accumulators, mode-0 update, lag.", _rest(), False),
+    ]
 
 
 def generate() -> str:
     """The source text of :mod:`._fused`."""
-    lines = [_HEADER.replace("{W}", str(W)).rstrip("\n")]
-    lines += ["    " + c for c in _constants()]
-    lines.append(_STEP_HEAD.rstrip("\n"))
-    lines += [f"        ri{r} = rinc[{r}]" for r in range(N_PLANT)]
-    lines.append(_STEP_MID.rstrip("\n"))
-    i3 = " " * 12
-    i4 = " " * 16
-    # stage loop A: outputs, divergence and the command, one variant per controller
-    base = _load_state() + _outputs()
-    variants = [
-        ("kind == PASSIVE", base, False),
-        ("kind == SKYHOOK", base + _skyhook(), True),
-        ("kind == LQR", base + _lqr(), True),
-        ("pair == 0", base + _fuzzy_place(0), True),
-        ("pair == 1", base + _fuzzy_place(1), True),
-    ]
-    for n, (cond, body, uses_q) in enumerate(variants):
-        lines.append(f"{i3}{'if' if n == 0 else 'elif'} {cond}:")
-        lines += _loop(body, i4, uses_q)
-    lines.append(f"{i3}else:")
-    lines += _loop(base + _highpass() + _fuzzy_place(2), i4)
-    lines += [
-        f"{i3}if not liftoff:",
-        f"{i3}    n_air = 0",
-        f"{i3}if n_bad > 0:",
-        f"{i3}    n_dead += mark_diverged(S, sb, b, pc, c0, k, out.diverged, out.div_step)",
-        f"{i3}if active:",
-        f"{i3}    if fuzzy:",
-        f"{i3}        gather(S, sb, flat, m2i)",
-    ]
-    i5 = " " * 20
-    lines.append(f"{i4}if fuzzy:")
-    lines += _loop(_hold(True), i5)
-    lines.append(f"{i4}else:")
-    lines += _loop(_hold(False), i5)
-    lines.append(f"{i4}if power_on and em:")
-    lines += _loop(_power_limit(True), i5, False)
-    lines.append(f"{i4}elif power_on:")
-    lines += _loop(_power_limit(False), i5, False)
-    lines.append(f"{i4}if em:")
-    lines += _loop(_metering(True), i5, False)
-    lines.append(f"{i4}else:")
-    lines += _loop(_metering(False), i5, False)
-    lines += [
-        f"{i3}dense = n_air > 0 or not sym_ok",
-        f"{i3}mask = 0",
-        f"{i3}if dense:",
-        f"{i3}    mask = dense_update(S, sb, sym_ok, liftoff, plant.phi_m, plant.gu_m, "
-        "plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1)",
-        f"{i3}if rec_now and b == 0:",
-        f"{i3}    keep_old(S, sb)",
-    ]
-    lines += _loop(_rest(), i3, False)
-    lines += [
-        f"{i3}if dense:",
-        f"{i3}    dense_commit(S, sb, mask)",
-        f"{i3}if rec_now and b == 0:",
-        f"{i3}    record_row(rec[k // rec_stride], S, zk, corner, liftoff, act, hp_on)",
-        f"{i3}if n_dead > 0:",
-        f"{i3}    freeze(S, sb, hp_on)",
-    ]
-    lines.append(_TAIL.rstrip("\n"))
+    template = TEMPLATE.read_text(encoding="utf-8")
+    head, run = template.split("# @@STAGES@@\n")
+    lines = [head.replace("@W@", str(W)).rstrip("\n")]
+    for name, doc, body, counts in _stages():
+        lines += _stage(name, doc, body, counts)
+    lines.append(run.replace("@NK@", str(len(_constant_table()))).rstrip())
     return "\n".join(lines) + "\n"
 
 

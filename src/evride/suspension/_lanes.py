@@ -24,16 +24,27 @@ import numpy as np
 from .layout import (
     A_EM,
     A_ETA_BACK,
+    A_ETA_C,
     A_ETA_G,
+    A_FLIM,
     A_INV_ETA_C,
     A_INV_ETA_M,
     A_INV_KF,
+    A_PLIM,
     A_R,
+    A_RATE,
     ANTI_VEL,
+    BODY_IX,
+    BODY_IY,
+    BODY_MS,
     CORNERS,
+    CR_CS,
     CR_D0,
     CR_F0,
+    CR_KS,
     CR_KT,
+    CR_X,
+    CR_Y,
     FZ_BASE,
     FZ_HEADER,
     FZ_INV_AS,
@@ -111,6 +122,7 @@ S_DEN = _take("den", 4)
 S_XD = _take("x_dense", N_PLANT)   # dense update of airborne lanes
 S_XO = _take("x_old", N_PLANT)     # x_k and F_k of a recorded lane (record after the update)
 S_FO = _take("F_old", N_LAG)
+S_MASK = _take("dense_mask", 1)     # lanes of the block updated densely (bit set, lane 0)
 # ---- S: the candidate's parameters (written once per chunk, read-only in the loops; in S
 # rather than in an array of their own so that no loop needs a run-time alias check: LLVM
 # vectorises a loop of fewer than 16 iterations only without one)
@@ -384,3 +396,52 @@ def record_row(row, S, zk, corner, liftoff, act, hp_on):  # pragma: no cover - c
     row[_NT0] = pm
     row[_NT0 + 1] = pe
     row[_NT0 + 2] = 1.0 if _s(S, S_MODE) != 0.0 else 0.0
+
+
+@nb.njit(**_JIT)
+def fill_constants(K, phi_s, gam_s, phi_a, gam_a, sos_k, sos_e, corner, body, act, hp,
+                   lag_decay, row_len, liftoff, pair):  # pragma: no cover - compiled
+    """The chunk constants ``K`` in the order of ``_codegen._constant_table`` (a unit test
+    compares the two): the mode-0 blocks row by row, the filter sections, the corners, then
+    the scalars."""
+    k = 0
+    for r in range(phi_s.shape[0]):
+        for c in range(phi_s.shape[1]):
+            K[k] = phi_s[r, c]
+            k += 1
+        for c in range(4):
+            K[k] = gam_s[r, c]
+            k += 1
+    for r in range(phi_a.shape[0]):
+        for c in range(phi_a.shape[1]):
+            K[k] = phi_a[r, c]
+            k += 1
+        for c in range(4):
+            K[k] = gam_a[r, c]
+            k += 1
+    for s in range(SOS_K):
+        for j in (0, 1, 2, 4, 5):
+            K[k] = sos_k[s, j]
+            k += 1
+    for s in range(SOS_E):
+        for j in (0, 1, 2, 4, 5):
+            K[k] = sos_e[s, j]
+            k += 1
+    for i in range(4):
+        for j in (CR_X, CR_Y, CR_KS, CR_CS, CR_KT, CR_F0, CR_D0):
+            K[k] = corner[j, i]
+            k += 1
+        K[k] = DIVERGED_TYRE_FACTOR * corner[CR_D0, i]
+        k += 1
+    r_em = act[A_R] * (act[A_INV_KF] * act[A_INV_KF])
+    vals = (1.0 / body[BODY_MS], 1.0 / body[BODY_IY], 1.0 / body[BODY_IX], lag_decay,
+            1.0 - lag_decay, act[A_FLIM], act[A_RATE], 1.0 if act[A_RATE] < np.inf else 0.0,
+            act[A_PLIM], act[A_INV_ETA_M], act[A_ETA_G], act[A_INV_KF], act[A_R],
+            act[A_INV_ETA_C], act[A_ETA_BACK],
+            4.0 * r_em * (act[A_ETA_C] * act[A_PLIM]), 2.0 * (act[A_ETA_C] * act[A_PLIM]),
+            0.5 / r_em, act[A_PLIM] / act[A_INV_ETA_M], hp[0], hp[1], hp[2], row_len,
+            float(pair), 1.0 if liftoff else 0.0)
+    for v in vals:
+        K[k] = v
+        k += 1
+    return k
