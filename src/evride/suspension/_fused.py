@@ -10,6 +10,8 @@ LLVM vectorises. The step is described in the notes of :mod:`.kernel`.
 # ruff: noqa: E501
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 
@@ -45,7 +47,8 @@ from .layout import (
 
 __all__ = ["run_chunk"]
 
-_JIT = {"cache": True, "nogil": True, "boundscheck": False, "error_model": "numpy"}
+_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False,
+                        "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)
@@ -1671,8 +1674,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         # 2b-2e: held value and limits; 3a: metering
         if active:
             if fuzzy:
-                for b in range(nblk):
-                    gather(S, np.uint64(b * NS * W), flat, m2i)
+                gather(S, nblk, flat, m2i)
                 h_fuzzy(S, K, zk, rinc, nblk, first, ext_on)
             else:
                 h_plain(S, K, zk, rinc, nblk, first, ext_on)

@@ -18,6 +18,8 @@ and their arithmetic is that of the staged kernel of evride 0.2, operation for o
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 
@@ -134,7 +136,7 @@ Q_KZ = _take("lqr_kr", 16)         # LQR road gain, corner i, wheel j at Q_KZ + 
 #: Rows of S per block.
 NS = sum(_rows.values())
 
-_JIT = {"cache": True, "nogil": True, "boundscheck": False}
+_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False}
 
 
 @nb.njit(**_JIT)
@@ -210,14 +212,20 @@ def mark_diverged(S, sb, b, pc, c0, k, diverged, div_step):  # pragma: no cover 
 
 
 @nb.njit(**_JIT)
-def gather(S, sb, flat, m2):  # pragma: no cover - compiled
-    """The eight table reads and the weighted sums of the block's fuzzy lookups (scalar).
+def gather(S, nblk, flat, m2):  # pragma: no cover - compiled
+    """The eight table reads and the weighted sums of every block's fuzzy lookups (scalar).
 
     Offsets are exact non-negative floats; read as unsigned integers they need no
     negative-index wrap-around.
     """
     mm = np.uint64(m2)
     one = np.uint64(1)
+    for b in range(nblk):
+        _gather_block(S, b * NS * W, flat, mm, one)
+
+
+@nb.njit(inline="always", **_JIT)
+def _gather_block(S, sb, flat, mm, one):  # pragma: no cover - compiled
     for i in range(4):
         lk = sb + (S_LK + 6 * i) * W
         for l in range(W):
@@ -405,20 +413,14 @@ def fill_constants(K, phi_s, gam_s, phi_a, gam_a, sos_k, sos_e, corner, body, ac
     compares the two): the mode-0 blocks row by row, the filter sections, the corners, then
     the scalars."""
     k = 0
-    for r in range(phi_s.shape[0]):
-        for c in range(phi_s.shape[1]):
-            K[k] = phi_s[r, c]
-            k += 1
-        for c in range(4):
-            K[k] = gam_s[r, c]
-            k += 1
-    for r in range(phi_a.shape[0]):
-        for c in range(phi_a.shape[1]):
-            K[k] = phi_a[r, c]
-            k += 1
-        for c in range(4):
-            K[k] = gam_a[r, c]
-            k += 1
+    for phi, gam in ((phi_s, gam_s), (phi_a, gam_a)):
+        for r in range(phi.shape[0]):
+            for c in range(phi.shape[1]):
+                K[k] = phi[r, c]
+                k += 1
+            for c in range(4):
+                K[k] = gam[r, c]
+                k += 1
     for s in range(SOS_K):
         for j in (0, 1, 2, 4, 5):
             K[k] = sos_k[s, j]
