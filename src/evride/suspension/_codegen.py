@@ -368,7 +368,13 @@ def _rest() -> list[str]:
 # ------------------------------------------------------------------------ the functions
 def _constant_table() -> list[tuple[str, str]]:
     """(name, expression) of every chunk constant: the entries of ``K``, filled once per chunk
-    from the kernel's arrays and loaded by each stage function at its start."""
+    from the kernel's arrays and loaded by each stage function at its start.
+
+    After them ``K`` holds the step's values, rewritten every step: the road under the four
+    wheels at t_k, then the 14 rows of the mode-0 road increment. In ``K`` rather than as
+    arrays of their own because every array argument costs its call: two fewer arrays per
+    stage call gave −20 % on passive and −5 % on fuzzy (benchmarks/README.md).
+    """
     out: list[tuple[str, str]] = []
     for r in range(N_SYM):
         out += [(f"ps{r}_{c}", f"plant.phi_s[{r}, {c}]") for c in range(N_SYM)]
@@ -444,14 +450,14 @@ def _stage(name: str, doc: str, body: list[str], counts: bool) -> list[str]:
             continue
         if n in index:
             pre.append(f"{n} = K[{index[n]}] != 0.0" if n in _BOOLS else f"{n} = K[{index[n]}]")
-        elif n.startswith("zr") and n[2:].isdigit():
-            pre.append(f"{n} = zk[{n[2:]}]")
-        elif n.startswith("ri") and n[2:].isdigit():
-            pre.append(f"{n} = rinc[{n[2:]}]")
+        elif n.startswith("zr") and n[2:].isdigit():  # the road under wheel i at t_k
+            pre.append(f"{n} = K[{len(index) + int(n[2:])}]")
+        elif n.startswith("ri") and n[2:].isdigit():  # the mode-0 road increment, row r
+            pre.append(f"{n} = K[{len(index) + 4 + int(n[2:])}]")
         else:
             raise ValueError(f"stage {name}: no source for {n!r}")
     out = ["", "", "@nb.njit(**_JIT)",
-           f"def {name}(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled",
+           f"def {name}(S, K, nblk, first, ext_on):  # pragma: no cover - compiled",
            f'    """{doc}"""']
     out += ["    " + line for line in pre]
     if counts:
@@ -488,7 +494,9 @@ def generate() -> str:
     lines = [head.replace("@W@", str(W)).rstrip("\n")]
     for name, doc, body, counts in _stages():
         lines += _stage(name, doc, body, counts)
-    lines.append(run.replace("@NK@", str(len(_constant_table()))).rstrip())
+    nk = len(_constant_table())
+    lines.append(run.replace("@NK@", str(nk + 4 + N_PLANT)).replace("@NZ@", str(nk))
+                 .replace("@NR@", str(nk + 4)).rstrip())
     return "\n".join(lines) + "\n"
 
 

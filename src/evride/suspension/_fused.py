@@ -52,28 +52,28 @@ _JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False,
 
 
 @nb.njit(**_JIT)
-def a_passive(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs and divergence of x_k (passive)."""
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
     cs0 = K[194]
-    zr0 = zk[0]
+    zr0 = K[248]
     cx1 = K[199]
     cy1 = K[200]
     ks1 = K[201]
     cs1 = K[202]
-    zr1 = zk[1]
+    zr1 = K[249]
     cx2 = K[207]
     cy2 = K[208]
     ks2 = K[209]
     cs2 = K[210]
-    zr2 = zk[2]
+    zr2 = K[250]
     cx3 = K[215]
     cy3 = K[216]
     ks3 = K[217]
     cs3 = K[218]
-    zr3 = zk[3]
+    zr3 = K[251]
     inv_ms = K[223]
     inv_iy = K[224]
     inv_ix = K[225]
@@ -185,28 +185,28 @@ def a_passive(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compil
 
 
 @nb.njit(**_JIT)
-def a_skyhook(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, skyhook command."""
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
     cs0 = K[194]
-    zr0 = zk[0]
+    zr0 = K[248]
     cx1 = K[199]
     cy1 = K[200]
     ks1 = K[201]
     cs1 = K[202]
-    zr1 = zk[1]
+    zr1 = K[249]
     cx2 = K[207]
     cy2 = K[208]
     ks2 = K[209]
     cs2 = K[210]
-    zr2 = zk[2]
+    zr2 = K[250]
     cx3 = K[215]
     cy3 = K[216]
     ks3 = K[217]
     cs3 = K[218]
-    zr3 = zk[3]
+    zr3 = K[251]
     inv_ms = K[223]
     inv_iy = K[224]
     inv_ix = K[225]
@@ -323,28 +323,28 @@ def a_skyhook(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compil
 
 
 @nb.njit(**_JIT)
-def a_lqr(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, LQR command."""
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
     cs0 = K[194]
-    zr0 = zk[0]
+    zr0 = K[248]
     cx1 = K[199]
     cy1 = K[200]
     ks1 = K[201]
     cs1 = K[202]
-    zr1 = zk[1]
+    zr1 = K[249]
     cx2 = K[207]
     cy2 = K[208]
     ks2 = K[209]
     cs2 = K[210]
-    zr2 = zk[2]
+    zr2 = K[250]
     cx3 = K[215]
     cy3 = K[216]
     ks3 = K[217]
     cs3 = K[218]
-    zr3 = zk[3]
+    zr3 = K[251]
     inv_ms = K[223]
     inv_iy = K[224]
     inv_ix = K[225]
@@ -536,28 +536,28 @@ def a_lqr(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def a_fuzzy(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, high-pass, fuzzy placement (every input pair)."""
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
     cs0 = K[194]
-    zr0 = zk[0]
+    zr0 = K[248]
     cx1 = K[199]
     cy1 = K[200]
     ks1 = K[201]
     cs1 = K[202]
-    zr1 = zk[1]
+    zr1 = K[249]
     cx2 = K[207]
     cy2 = K[208]
     ks2 = K[209]
     cs2 = K[210]
-    zr2 = zk[2]
+    zr2 = K[250]
     cx3 = K[215]
     cy3 = K[216]
     ks3 = K[217]
     cs3 = K[218]
-    zr3 = zk[3]
+    zr3 = K[251]
     inv_ms = K[223]
     inv_iy = K[224]
     inv_ix = K[225]
@@ -898,7 +898,7 @@ def a_fuzzy(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def h_fuzzy(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def h_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Fuzzy division, held value, force clip, slew limit."""
     f_lim = K[228]
     rate_on = K[230] != 0.0
@@ -974,7 +974,7 @@ def h_fuzzy(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def h_plain(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def h_plain(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Held value, force clip, slew limit."""
     f_lim = K[228]
     rate_on = K[230] != 0.0
@@ -1045,7 +1045,7 @@ def h_plain(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def l_em(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def l_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Power limit, electromagnetic model."""
     a4 = K[238]
     a2 = K[239]
@@ -1097,7 +1097,7 @@ def l_em(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def l_ideal(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def l_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Power limit, ideal model."""
     p_lim = K[231]
     inv_eta_m = K[232]
@@ -1137,7 +1137,7 @@ def l_ideal(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def m_em(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def m_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Metering, electromagnetic model."""
     inv_kf = K[234]
     r_ohm = K[235]
@@ -1200,7 +1200,7 @@ def m_em(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def m_ideal(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def m_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Metering, ideal model."""
     inv_eta_m = K[232]
     eta_g = K[233]
@@ -1245,7 +1245,7 @@ def m_ideal(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
 
 
 @nb.njit(**_JIT)
-def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
+def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """ISO filters, accumulators, mode-0 update, lag."""
     sk0b0 = K[156]
     sk0b1 = K[157]
@@ -1295,7 +1295,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     f03 = K[220]
     d03 = K[221]
     kt3 = K[219]
-    ri0 = rinc[0]
+    ri0 = K[252]
     ps0_0 = K[0]
     ps0_1 = K[1]
     ps0_2 = K[2]
@@ -1308,7 +1308,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs0_1 = K[9]
     gs0_2 = K[10]
     gs0_3 = K[11]
-    ri1 = rinc[1]
+    ri1 = K[253]
     ps1_0 = K[12]
     ps1_1 = K[13]
     ps1_2 = K[14]
@@ -1321,7 +1321,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs1_1 = K[21]
     gs1_2 = K[22]
     gs1_3 = K[23]
-    ri2 = rinc[2]
+    ri2 = K[254]
     ps2_0 = K[24]
     ps2_1 = K[25]
     ps2_2 = K[26]
@@ -1334,7 +1334,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs2_1 = K[33]
     gs2_2 = K[34]
     gs2_3 = K[35]
-    ri3 = rinc[3]
+    ri3 = K[255]
     ps3_0 = K[36]
     ps3_1 = K[37]
     ps3_2 = K[38]
@@ -1347,7 +1347,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs3_1 = K[45]
     gs3_2 = K[46]
     gs3_3 = K[47]
-    ri4 = rinc[4]
+    ri4 = K[256]
     ps4_0 = K[48]
     ps4_1 = K[49]
     ps4_2 = K[50]
@@ -1360,7 +1360,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs4_1 = K[57]
     gs4_2 = K[58]
     gs4_3 = K[59]
-    ri5 = rinc[5]
+    ri5 = K[257]
     ps5_0 = K[60]
     ps5_1 = K[61]
     ps5_2 = K[62]
@@ -1373,7 +1373,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs5_1 = K[69]
     gs5_2 = K[70]
     gs5_3 = K[71]
-    ri6 = rinc[6]
+    ri6 = K[258]
     ps6_0 = K[72]
     ps6_1 = K[73]
     ps6_2 = K[74]
@@ -1386,7 +1386,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs6_1 = K[81]
     gs6_2 = K[82]
     gs6_3 = K[83]
-    ri7 = rinc[7]
+    ri7 = K[259]
     ps7_0 = K[84]
     ps7_1 = K[85]
     ps7_2 = K[86]
@@ -1399,7 +1399,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     gs7_1 = K[93]
     gs7_2 = K[94]
     gs7_3 = K[95]
-    ri8 = rinc[8]
+    ri8 = K[260]
     ga0_0 = K[102]
     ga0_1 = K[103]
     ga0_2 = K[104]
@@ -1410,7 +1410,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     pa0_3 = K[99]
     pa0_4 = K[100]
     pa0_5 = K[101]
-    ri9 = rinc[9]
+    ri9 = K[261]
     ga1_0 = K[112]
     ga1_1 = K[113]
     ga1_2 = K[114]
@@ -1421,7 +1421,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     pa1_3 = K[109]
     pa1_4 = K[110]
     pa1_5 = K[111]
-    ri10 = rinc[10]
+    ri10 = K[262]
     ga2_0 = K[122]
     ga2_1 = K[123]
     ga2_2 = K[124]
@@ -1432,7 +1432,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     pa2_3 = K[119]
     pa2_4 = K[120]
     pa2_5 = K[121]
-    ri11 = rinc[11]
+    ri11 = K[263]
     ga3_0 = K[132]
     ga3_1 = K[133]
     ga3_2 = K[134]
@@ -1443,7 +1443,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     pa3_3 = K[129]
     pa3_4 = K[130]
     pa3_5 = K[131]
-    ri12 = rinc[12]
+    ri12 = K[264]
     ga4_0 = K[142]
     ga4_1 = K[143]
     ga4_2 = K[144]
@@ -1454,7 +1454,7 @@ def rest(S, K, zk, rinc, nblk, first, ext_on):  # pragma: no cover - compiled
     pa4_3 = K[139]
     pa4_4 = K[140]
     pa4_5 = K[141]
-    ri13 = rinc[13]
+    ri13 = K[265]
     ga5_0 = K[152]
     ga5_1 = K[153]
     ga5_2 = K[154]
@@ -1630,8 +1630,8 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
     em = act[A_EM] != 0.0
     flat = surfaces.reshape(surfaces.size)
     m2i = 2 * (int(surfaces[c0, 0, FZ_STEPS]) + 1) if fuzzy else 0
-    # chunk constants, loaded by each stage at its start (entries named in _codegen)
-    K = np.empty(248)
+    # chunk constants, then the step's road values (entries named in _codegen)
+    K = np.empty(266)
     fill_constants(K, plant.phi_s, plant.gam_s, plant.phi_a, plant.gam_a, run.sos_k, run.sos_e,
                    corner, body, act, ctrl.hp, plant.lag_decay, float(surfaces.shape[2]),
                    liftoff, pair)
@@ -1653,18 +1653,22 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
             flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
             cur_seg = seg
         road_increment(plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1, rinc)
+        for j in range(4):  # the step's values, after the chunk constants (see _codegen)
+            K[248 + j] = zk[j]
+        for j in range(N_PLANT):
+            K[252 + j] = rinc[j]
         first = k == 0
         ext_on = run.extrapolate and k > 0
         rec_now = record and k % rec_stride == 0
         # 1 and 5: outputs and divergence of x_k, 2a: the command
         if kind == PASSIVE:
-            n_air, n_bad = a_passive(S, K, zk, rinc, nblk, first, ext_on)
+            n_air, n_bad = a_passive(S, K, nblk, first, ext_on)
         elif kind == SKYHOOK:
-            n_air, n_bad = a_skyhook(S, K, zk, rinc, nblk, first, ext_on)
+            n_air, n_bad = a_skyhook(S, K, nblk, first, ext_on)
         elif kind == LQR:
-            n_air, n_bad = a_lqr(S, K, zk, rinc, nblk, first, ext_on)
+            n_air, n_bad = a_lqr(S, K, nblk, first, ext_on)
         else:
-            n_air, n_bad = a_fuzzy(S, K, zk, rinc, nblk, first, ext_on)
+            n_air, n_bad = a_fuzzy(S, K, nblk, first, ext_on)
         if not liftoff:
             n_air = 0
         if n_bad > 0:
@@ -1675,17 +1679,17 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         if active:
             if fuzzy:
                 gather(S, nblk, flat, m2i)
-                h_fuzzy(S, K, zk, rinc, nblk, first, ext_on)
+                h_fuzzy(S, K, nblk, first, ext_on)
             else:
-                h_plain(S, K, zk, rinc, nblk, first, ext_on)
+                h_plain(S, K, nblk, first, ext_on)
             if power_on and em:
-                l_em(S, K, zk, rinc, nblk, first, ext_on)
+                l_em(S, K, nblk, first, ext_on)
             elif power_on:
-                l_ideal(S, K, zk, rinc, nblk, first, ext_on)
+                l_ideal(S, K, nblk, first, ext_on)
             if em:
-                m_em(S, K, zk, rinc, nblk, first, ext_on)
+                m_em(S, K, nblk, first, ext_on)
             else:
-                m_ideal(S, K, zk, rinc, nblk, first, ext_on)
+                m_ideal(S, K, nblk, first, ext_on)
         # 4: the dense update of airborne lanes from x_k, before the block update overwrites it
         dense = n_air > 0 or not sym_ok
         if dense:
@@ -1697,7 +1701,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         if rec_now:
             keep_old(S, np.uint64(0))
         # 3b-4c: filters, accumulators, mode-0 update, lag
-        rest(S, K, zk, rinc, nblk, first, ext_on)
+        rest(S, K, nblk, first, ext_on)
         if dense:
             for b in range(nblk):
                 sb = np.uint64(b * NS * W)
