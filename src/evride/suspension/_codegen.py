@@ -68,11 +68,10 @@ TEMPLATE = Path(__file__).with_name("_fused_template.txt")
 
 
 def _s(row: int) -> str:
+    """Row ``row`` of the current lane (state, hand-over or parameter row: all live in S)."""
     return f"S[o + np.uint64({row * W})]"
 
 
-def _q(row: int) -> str:
-    return _s(row)  # the parameters are rows of S too (see _lanes)
 
 
 # ------------------------------------------------------------------------ lane snippets
@@ -140,7 +139,7 @@ def _highpass() -> list[str]:
 
 
 def _skyhook() -> list[str]:
-    out = [f"csk = {_q(L.Q_CSKY)}"]
+    out = [f"csk = {_s(L.Q_CSKY)}"]
     return out + [f"{_s(L.S_U + i)} = -csk * vb{i}" for i in range(4)]
 
 
@@ -148,12 +147,12 @@ def _lqr() -> list[str]:
     """u_k = K_r·z_r,k − K·[x_k, F_k] in kernel 0.2's order."""
     out = []
     for i in range(4):
-        kz = [_q(L.Q_KZ + 4 * i + j) for j in range(4)]
+        kz = [_s(L.Q_KZ + 4 * i + j) for j in range(4)]
         out.append(f"ui = ({kz[0]} * zr0 + {kz[1]} * zr1) + ({kz[2]} * zr2 + {kz[3]} * zr3)")
         for j in range(N_PLANT):
-            out.append(f"ui -= {_q(L.Q_KK + N_STATE * i + j)} * x{j}")
+            out.append(f"ui -= {_s(L.Q_KK + N_STATE * i + j)} * x{j}")
         for j in range(4):
-            out.append(f"ui -= {_q(L.Q_KK + N_STATE * i + LAG0 + j)} * f{j}")
+            out.append(f"ui -= {_s(L.Q_KK + N_STATE * i + LAG0 + j)} * f{j}")
         out.append(f"{_s(L.S_U + i)} = ui")
     return out
 
@@ -174,9 +173,9 @@ def _fuzzy_place() -> list[str]:
     ins = ("pi", "pj")
     used = [*range(FZ_BP[0], FZ_BP[1] + 5), FZ_STEPS, *range(FZ_SCALE[0], FZ_SCALE[0] + 6),
             *range(FZ_SCALE[1], FZ_SCALE[1] + 6)]
-    out = [f"z{r} = {_q(L.Q_FZ + r)}" for r in used]
-    out += [f"zbase = {_q(L.Q_FZ + FZ_BASE)}", f"zivs = {_q(L.Q_FZ + FZ_INV_VS)}",
-            f"zias = {_q(L.Q_FZ + FZ_INV_AS)}"]
+    out = [f"z{r} = {_s(L.Q_FZ + r)}" for r in used]
+    out += [f"zbase = {_s(L.Q_FZ + FZ_BASE)}", f"zivs = {_s(L.Q_FZ + FZ_INV_VS)}",
+            f"zias = {_s(L.Q_FZ + FZ_INV_AS)}"]
     for i in range(4):
         for ax, (scale, r0, rc) in enumerate(((("zivs"), FZ_BP[0], FZ_SCALE[0]),
                                                (("zias"), FZ_BP[1], FZ_SCALE[1]))):
@@ -227,9 +226,9 @@ def _fuzzy_place() -> list[str]:
 def _hold(fuzzy: bool) -> list[str]:
     """Stage 2b–2d: held value (mid-step extrapolation), force clip, slew limit
     (kernel 0.2 _fuzzy_divide, _hold and _rate)."""
-    out = [f"al = {_s(L.S_ALIVE)}", f"clip = {_q(L.Q_CLIP)}"]
+    out = [f"al = {_s(L.S_ALIVE)}", f"clip = {_s(L.Q_CLIP)}"]
     if fuzzy:
-        out.append(f"nfm = {_q(L.Q_FZ + FZ_NEG_FMAX)}")
+        out.append(f"nfm = {_s(L.Q_FZ + FZ_NEG_FMAX)}")
     out.append("hit = 0.0")
     for i in range(4):
         if fuzzy:

@@ -19,6 +19,7 @@ from ..control.base import FUZZY, LQR, PASSIVE, SKYHOOK
 from ._lanes import (
     DIVERGED_ACCEL_M_S2,
     DIVERGED_TRAVEL_M,
+    JIT,
     NS,
     S_MASK,
     SOS_E,
@@ -47,8 +48,7 @@ from .layout import (
 
 __all__ = ["run_chunk"]
 
-_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False,
-                        "error_model": "numpy"}
+_JIT: dict[str, Any] = {**JIT, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)
@@ -1640,7 +1640,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
          ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk)
     zk = np.zeros(4)
     zk1 = np.zeros(4)
-    rinc = np.zeros(N_PLANT)
+    rinc = K[252:252 + N_PLANT]  # a view: the increment is written where the stages read it
     n_dead = 0
     cur_seg = seg_index[0] if n_steps > 0 else 0
     record = rec_stride > 0 and ch == 0
@@ -1653,10 +1653,8 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
             flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
             cur_seg = seg
         road_increment(plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1, rinc)
-        for j in range(4):  # the step's values, after the chunk constants (see _codegen)
+        for j in range(4):  # the step's road heights, after the chunk constants (see _codegen)
             K[248 + j] = zk[j]
-        for j in range(N_PLANT):
-            K[252 + j] = rinc[j]
         first = k == 0
         ext_on = run.extrapolate and k > 0
         rec_now = record and k % rec_stride == 0

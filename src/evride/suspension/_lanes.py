@@ -136,10 +136,11 @@ Q_KZ = _take("lqr_kr", 16)         # LQR road gain, corner i, wheel j at Q_KZ + 
 #: Rows of S per block.
 NS = sum(_rows.values())
 
-_JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False}
+#: numba options of every kernel function (the generated stages add ``error_model="numpy"``).
+JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False}
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def pack(S, x0, kind_fuzzy, kind_lqr, c_sky, surfaces, inv_vs, inv_as, f_max, lqr_k,
          lqr_kr, f_lim, c0, pc, nblk):  # pragma: no cover - compiled
     """Once per chunk: initial state and per-candidate parameters of every lane.
@@ -175,7 +176,7 @@ def pack(S, x0, kind_fuzzy, kind_lqr, c_sky, surfaces, inv_vs, inv_as, f_max, lq
                         S[sb + (Q_KZ + 4 * i + j) * W + l] = lqr_kr[c, i, j]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover - compiled
     """Mode-0 road and constant increment Γ_r0·z_k + Γ_r1·z_k+1 + γ (shared by a chunk)."""
     for r in range(N_PLANT):
@@ -185,7 +186,7 @@ def road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover - compiled
         rinc[r] = s_
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def flush_interval(S, nblk, pc, c0, seg, scale, pint):  # pragma: no cover - compiled
     """Mean electric power of cycle interval ``seg`` into ``pint``; restart the sums."""
     for b in range(nblk):
@@ -197,7 +198,7 @@ def flush_interval(S, nblk, pc, c0, seg, scale, pint):  # pragma: no cover - com
             S[sb + l] = 0.0
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def mark_diverged(S, sb, b, pc, c0, k, diverged, div_step):  # pragma: no cover - compiled
     """Divergence flag and step of the block's lanes that diverged at step k; their count."""
     n = 0
@@ -211,7 +212,7 @@ def mark_diverged(S, sb, b, pc, c0, k, diverged, div_step):  # pragma: no cover 
     return n
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def gather(S, nblk, flat, m2):  # pragma: no cover - compiled
     """The eight table reads and the weighted sums of every block's fuzzy lookups (scalar).
 
@@ -224,7 +225,7 @@ def gather(S, nblk, flat, m2):  # pragma: no cover - compiled
         _gather_block(S, b * NS * W, flat, mm, one)
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(inline="always", **JIT)
 def _gather_block(S, sb, flat, mm, one):  # pragma: no cover - compiled
     for i in range(4):
         lk = sb + (S_LK + 6 * i) * W
@@ -242,7 +243,7 @@ def _gather_block(S, sb, flat, mm, one):  # pragma: no cover - compiled
                                            + a11 * flat[k1 + mm + one])
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def dense_update(S, sb, sym_ok, liftoff, phi, gu, gr0, gr1, gc, zk, zk1):  # pragma: no cover
     """Dense update x_k+1 into the S_XD rows of the lanes in another contact mode (all lanes
     when the car is not symmetric); the lanes' mask is returned as a bit set."""
@@ -265,7 +266,7 @@ def dense_update(S, sb, sym_ok, liftoff, phi, gu, gr0, gr1, gc, zk, zk1):  # pra
     return mask
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def dense_commit(S, sb, mask):  # pragma: no cover - compiled
     """Overwrite x_k+1 of the masked lanes with their dense update."""
     for l in range(W):
@@ -274,7 +275,7 @@ def dense_commit(S, sb, mask):  # pragma: no cover - compiled
                 S[sb + (S_X + r) * W + l] = S[sb + (S_XD + r) * W + l]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def keep_old(S, sb):  # pragma: no cover - compiled
     """x_k and F_k of lane 0 before the update (the recorded lane)."""
     for r in range(N_PLANT):
@@ -283,7 +284,7 @@ def keep_old(S, sb):  # pragma: no cover - compiled
         S[sb + (S_FO + i) * W] = S[sb + (S_F + i) * W]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def freeze(S, sb, hp_on):  # pragma: no cover - compiled
     """Hold diverged lanes at rest: finite values that the masks then ignore."""
     for l in range(W):
@@ -303,7 +304,7 @@ def freeze(S, sb, hp_on):  # pragma: no cover - compiled
                 S[sb + (S_WR + r) * W + l] = 0.0
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def copy_acc(S, nblk, pc, c0, acc_out):  # pragma: no cover - compiled
     """The accumulators of the chunk's real lanes into the output rows."""
     for b in range(nblk):
@@ -337,7 +338,7 @@ _NC = len(_CORNER_SIGNALS)
 _NT0 = _NB + 4 * _NC
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def electric_power(F, v, act):  # pragma: no cover - compiled
     """P_el of one actuator (W, + drawn), as the kernel's metering computes it."""
     pw = F * v
@@ -348,12 +349,12 @@ def electric_power(F, v, act):  # pragma: no cover - compiled
     return pw * act[A_INV_ETA_M] if pw > 0.0 else pw * act[A_ETA_G]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def _s(S, r):  # pragma: no cover - compiled
     return S[r * W]
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def record_row(row, S, zk, corner, liftoff, act, hp_on):  # pragma: no cover - compiled
     """Write lane 0's signals at t_k (block ``S[0:]``) into ``row`` (order of SIGNAL_NAMES)."""
     row[0] = _s(S, S_XO + K_ZS)
@@ -406,7 +407,7 @@ def record_row(row, S, zk, corner, liftoff, act, hp_on):  # pragma: no cover - c
     row[_NT0 + 2] = 1.0 if _s(S, S_MODE) != 0.0 else 0.0
 
 
-@nb.njit(**_JIT)
+@nb.njit(**JIT)
 def fill_constants(K, phi_s, gam_s, phi_a, gam_a, sos_k, sos_e, corner, body, act, hp,
                    lag_decay, row_len, liftoff, pair):  # pragma: no cover - compiled
     """The chunk constants ``K`` in the order of ``_codegen._constant_table`` (a unit test
