@@ -160,20 +160,30 @@ def _lqr() -> list[str]:
 def _fuzzy_inputs() -> list[str]:
     """The input pair of each corner, chosen by value (``pair``, a chunk constant): one stage
     for the three pairs keeps the compile short; the high-pass runs for every pair (its
-    coefficients are zero unless pair 2 is chosen, and nothing else reads it)."""
+    coefficients are zero unless pair 2 is chosen, and nothing else reads it). The pair is
+    handed to ``p_fuzzy`` in rows of S."""
     out = ["sel1 = pair == 1.0", "sel2 = pair == 2.0"]
     for i in range(4):
         out += [f"pi{i} = hy{i} if sel2 else (tr{i} if sel1 else vb{i})",
-                f"pj{i} = vb{i} if sel2 else (rv{i} if sel1 else dd{i})"]
+                f"pj{i} = vb{i} if sel2 else (rv{i} if sel1 else dd{i})",
+                f"{_s(L.S_PI + i)} = pi{i}", f"{_s(L.S_PJ + i)} = pj{i}"]
     return out
 
 
 def _fuzzy_place() -> list[str]:
-    """Cell, triangle and weights of the four lookups (kernel 0.2 _fuzzy_axis/_fuzzy_place)."""
+    """Cell, triangle and weights of the four lookups (kernel 0.2 _fuzzy_axis/_fuzzy_place).
+
+    A stage of its own rather than the tail of ``a_fuzzy``: with the outputs, the 25
+    breakpoints and scales per lane did not fit the registers (A/B in benchmarks/README.md).
+    It writes the offsets and weights of the three nodes of the cell's triangle, which is all
+    ``_lanes.gather`` reads.
+    """
     ins = ("pi", "pj")
     used = [*range(FZ_BP[0], FZ_BP[1] + 5), FZ_STEPS, *range(FZ_SCALE[0], FZ_SCALE[0] + 6),
             *range(FZ_SCALE[1], FZ_SCALE[1] + 6)]
-    out = [f"z{r} = {_s(L.Q_FZ + r)}" for r in used]
+    out = [f"pi{i} = {_s(L.S_PI + i)}" for i in range(4)]
+    out += [f"pj{i} = {_s(L.S_PJ + i)}" for i in range(4)]
+    out += [f"z{r} = {_s(L.Q_FZ + r)}" for r in used]
     out += [f"zbase = {_s(L.Q_FZ + FZ_BASE)}", f"zivs = {_s(L.Q_FZ + FZ_INV_VS)}",
             f"zias = {_s(L.Q_FZ + FZ_INV_AS)}"]
     for i in range(4):
@@ -213,11 +223,16 @@ def _fuzzy_place() -> list[str]:
             "vv = 1.0 - vv if flip else vv",
             "e10 = max(uu - vv, 0.0)",
             "e01 = max(vv - uu, 0.0)",
-            f"{_s(lk)} = kf + 2.0 if flip else kf",
-            f"{_s(lk + 1)} = kf if flip else kf + 2.0",
-            f"{_s(lk + 2)} = (np.nan if bad else 1.0) - uu - e01",
-            f"{_s(lk + 3)} = e01",
-            f"{_s(lk + 4)} = e10",
+            # the three nodes of the cell's triangle: at most one of e01, e10 is non-zero,
+            # so kernel 0.2's fourth weight is exactly zero and its term drops out of the sum
+            # without changing it; the middle node is the one whose weight is non-zero
+            "k0 = kf + 2.0 if flip else kf",
+            "k1 = kf if flip else kf + 2.0",
+            f"{_s(lk)} = k0",
+            f"{_s(lk + 1)} = k1 if e01 > 0.0 else k0 + m2",
+            f"{_s(lk + 2)} = k1 + m2",
+            f"{_s(lk + 3)} = (np.nan if bad else 1.0) - uu - e01",
+            f"{_s(lk + 4)} = e01 if e01 > 0.0 else e10",
             f"{_s(lk + 5)} = uu - e10",
         ]
     return out
@@ -474,8 +489,10 @@ def _stages() -> list[tuple[str, str, list[str], bool]]:
         ("a_passive", "Outputs and divergence of x_k (passive).", base, True),
         ("a_skyhook", "Outputs, divergence, skyhook command.", base + _skyhook(), True),
         ("a_lqr", "Outputs, divergence, LQR command.", base + _lqr(), True),
-        ("a_fuzzy", "Outputs, divergence, high-pass, fuzzy placement (every input pair).",
-         base + _highpass() + _fuzzy_inputs() + _fuzzy_place(), True),
+        ("a_fuzzy", "Outputs, divergence, high-pass, fuzzy inputs (every input pair).",
+         base + _highpass() + _fuzzy_inputs(), True),
+        ("p_fuzzy", "Fuzzy placement: cells, triangles and weights of the four lookups.",
+         _fuzzy_place(), False),
         ("h_fuzzy", "Fuzzy division, held value, force clip, slew limit.", _hold(True), False),
         ("h_plain", "Held value, force clip, slew limit.", _hold(False), False),
         ("l_em", "Power limit, electromagnetic model.", _power_limit(True), False),

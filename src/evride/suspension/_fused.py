@@ -42,7 +42,6 @@ from .layout import (
     A_EM,
     A_FLIM,
     A_PLIM,
-    FZ_STEPS,
     N_PLANT,
 )
 
@@ -88,7 +87,7 @@ def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
@@ -221,7 +220,7 @@ def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
@@ -314,7 +313,7 @@ def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             S[o + np.uint64(392)] = dd2
             S[o + np.uint64(396)] = dd3
             S[o + np.uint64(400)] = float(m)
-            csk = S[o + np.uint64(720)]
+            csk = S[o + np.uint64(752)]
             S[o + np.uint64(424)] = -csk * vb0
             S[o + np.uint64(428)] = -csk * vb1
             S[o + np.uint64(432)] = -csk * vb2
@@ -359,7 +358,7 @@ def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
@@ -452,92 +451,92 @@ def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             S[o + np.uint64(392)] = dd2
             S[o + np.uint64(396)] = dd3
             S[o + np.uint64(400)] = float(m)
-            ui = (S[o + np.uint64(1168)] * zr0 + S[o + np.uint64(1172)] * zr1) + (S[o + np.uint64(1176)] * zr2 + S[o + np.uint64(1180)] * zr3)
-            ui -= S[o + np.uint64(880)] * x0
-            ui -= S[o + np.uint64(884)] * x1
-            ui -= S[o + np.uint64(888)] * x2
-            ui -= S[o + np.uint64(892)] * x3
-            ui -= S[o + np.uint64(896)] * x4
-            ui -= S[o + np.uint64(900)] * x5
-            ui -= S[o + np.uint64(904)] * x6
-            ui -= S[o + np.uint64(908)] * x7
-            ui -= S[o + np.uint64(912)] * x8
-            ui -= S[o + np.uint64(916)] * x9
-            ui -= S[o + np.uint64(920)] * x10
-            ui -= S[o + np.uint64(924)] * x11
-            ui -= S[o + np.uint64(928)] * x12
-            ui -= S[o + np.uint64(932)] * x13
-            ui -= S[o + np.uint64(936)] * f0
-            ui -= S[o + np.uint64(940)] * f1
-            ui -= S[o + np.uint64(944)] * f2
-            ui -= S[o + np.uint64(948)] * f3
-            S[o + np.uint64(424)] = ui
-            ui = (S[o + np.uint64(1184)] * zr0 + S[o + np.uint64(1188)] * zr1) + (S[o + np.uint64(1192)] * zr2 + S[o + np.uint64(1196)] * zr3)
-            ui -= S[o + np.uint64(952)] * x0
-            ui -= S[o + np.uint64(956)] * x1
-            ui -= S[o + np.uint64(960)] * x2
-            ui -= S[o + np.uint64(964)] * x3
-            ui -= S[o + np.uint64(968)] * x4
-            ui -= S[o + np.uint64(972)] * x5
-            ui -= S[o + np.uint64(976)] * x6
-            ui -= S[o + np.uint64(980)] * x7
-            ui -= S[o + np.uint64(984)] * x8
-            ui -= S[o + np.uint64(988)] * x9
-            ui -= S[o + np.uint64(992)] * x10
-            ui -= S[o + np.uint64(996)] * x11
-            ui -= S[o + np.uint64(1000)] * x12
-            ui -= S[o + np.uint64(1004)] * x13
-            ui -= S[o + np.uint64(1008)] * f0
-            ui -= S[o + np.uint64(1012)] * f1
-            ui -= S[o + np.uint64(1016)] * f2
-            ui -= S[o + np.uint64(1020)] * f3
-            S[o + np.uint64(428)] = ui
             ui = (S[o + np.uint64(1200)] * zr0 + S[o + np.uint64(1204)] * zr1) + (S[o + np.uint64(1208)] * zr2 + S[o + np.uint64(1212)] * zr3)
-            ui -= S[o + np.uint64(1024)] * x0
-            ui -= S[o + np.uint64(1028)] * x1
-            ui -= S[o + np.uint64(1032)] * x2
-            ui -= S[o + np.uint64(1036)] * x3
-            ui -= S[o + np.uint64(1040)] * x4
-            ui -= S[o + np.uint64(1044)] * x5
-            ui -= S[o + np.uint64(1048)] * x6
-            ui -= S[o + np.uint64(1052)] * x7
-            ui -= S[o + np.uint64(1056)] * x8
-            ui -= S[o + np.uint64(1060)] * x9
-            ui -= S[o + np.uint64(1064)] * x10
-            ui -= S[o + np.uint64(1068)] * x11
-            ui -= S[o + np.uint64(1072)] * x12
-            ui -= S[o + np.uint64(1076)] * x13
-            ui -= S[o + np.uint64(1080)] * f0
-            ui -= S[o + np.uint64(1084)] * f1
-            ui -= S[o + np.uint64(1088)] * f2
-            ui -= S[o + np.uint64(1092)] * f3
-            S[o + np.uint64(432)] = ui
+            ui -= S[o + np.uint64(912)] * x0
+            ui -= S[o + np.uint64(916)] * x1
+            ui -= S[o + np.uint64(920)] * x2
+            ui -= S[o + np.uint64(924)] * x3
+            ui -= S[o + np.uint64(928)] * x4
+            ui -= S[o + np.uint64(932)] * x5
+            ui -= S[o + np.uint64(936)] * x6
+            ui -= S[o + np.uint64(940)] * x7
+            ui -= S[o + np.uint64(944)] * x8
+            ui -= S[o + np.uint64(948)] * x9
+            ui -= S[o + np.uint64(952)] * x10
+            ui -= S[o + np.uint64(956)] * x11
+            ui -= S[o + np.uint64(960)] * x12
+            ui -= S[o + np.uint64(964)] * x13
+            ui -= S[o + np.uint64(968)] * f0
+            ui -= S[o + np.uint64(972)] * f1
+            ui -= S[o + np.uint64(976)] * f2
+            ui -= S[o + np.uint64(980)] * f3
+            S[o + np.uint64(424)] = ui
             ui = (S[o + np.uint64(1216)] * zr0 + S[o + np.uint64(1220)] * zr1) + (S[o + np.uint64(1224)] * zr2 + S[o + np.uint64(1228)] * zr3)
-            ui -= S[o + np.uint64(1096)] * x0
-            ui -= S[o + np.uint64(1100)] * x1
-            ui -= S[o + np.uint64(1104)] * x2
-            ui -= S[o + np.uint64(1108)] * x3
-            ui -= S[o + np.uint64(1112)] * x4
-            ui -= S[o + np.uint64(1116)] * x5
-            ui -= S[o + np.uint64(1120)] * x6
-            ui -= S[o + np.uint64(1124)] * x7
-            ui -= S[o + np.uint64(1128)] * x8
-            ui -= S[o + np.uint64(1132)] * x9
-            ui -= S[o + np.uint64(1136)] * x10
-            ui -= S[o + np.uint64(1140)] * x11
-            ui -= S[o + np.uint64(1144)] * x12
-            ui -= S[o + np.uint64(1148)] * x13
-            ui -= S[o + np.uint64(1152)] * f0
-            ui -= S[o + np.uint64(1156)] * f1
-            ui -= S[o + np.uint64(1160)] * f2
-            ui -= S[o + np.uint64(1164)] * f3
+            ui -= S[o + np.uint64(984)] * x0
+            ui -= S[o + np.uint64(988)] * x1
+            ui -= S[o + np.uint64(992)] * x2
+            ui -= S[o + np.uint64(996)] * x3
+            ui -= S[o + np.uint64(1000)] * x4
+            ui -= S[o + np.uint64(1004)] * x5
+            ui -= S[o + np.uint64(1008)] * x6
+            ui -= S[o + np.uint64(1012)] * x7
+            ui -= S[o + np.uint64(1016)] * x8
+            ui -= S[o + np.uint64(1020)] * x9
+            ui -= S[o + np.uint64(1024)] * x10
+            ui -= S[o + np.uint64(1028)] * x11
+            ui -= S[o + np.uint64(1032)] * x12
+            ui -= S[o + np.uint64(1036)] * x13
+            ui -= S[o + np.uint64(1040)] * f0
+            ui -= S[o + np.uint64(1044)] * f1
+            ui -= S[o + np.uint64(1048)] * f2
+            ui -= S[o + np.uint64(1052)] * f3
+            S[o + np.uint64(428)] = ui
+            ui = (S[o + np.uint64(1232)] * zr0 + S[o + np.uint64(1236)] * zr1) + (S[o + np.uint64(1240)] * zr2 + S[o + np.uint64(1244)] * zr3)
+            ui -= S[o + np.uint64(1056)] * x0
+            ui -= S[o + np.uint64(1060)] * x1
+            ui -= S[o + np.uint64(1064)] * x2
+            ui -= S[o + np.uint64(1068)] * x3
+            ui -= S[o + np.uint64(1072)] * x4
+            ui -= S[o + np.uint64(1076)] * x5
+            ui -= S[o + np.uint64(1080)] * x6
+            ui -= S[o + np.uint64(1084)] * x7
+            ui -= S[o + np.uint64(1088)] * x8
+            ui -= S[o + np.uint64(1092)] * x9
+            ui -= S[o + np.uint64(1096)] * x10
+            ui -= S[o + np.uint64(1100)] * x11
+            ui -= S[o + np.uint64(1104)] * x12
+            ui -= S[o + np.uint64(1108)] * x13
+            ui -= S[o + np.uint64(1112)] * f0
+            ui -= S[o + np.uint64(1116)] * f1
+            ui -= S[o + np.uint64(1120)] * f2
+            ui -= S[o + np.uint64(1124)] * f3
+            S[o + np.uint64(432)] = ui
+            ui = (S[o + np.uint64(1248)] * zr0 + S[o + np.uint64(1252)] * zr1) + (S[o + np.uint64(1256)] * zr2 + S[o + np.uint64(1260)] * zr3)
+            ui -= S[o + np.uint64(1128)] * x0
+            ui -= S[o + np.uint64(1132)] * x1
+            ui -= S[o + np.uint64(1136)] * x2
+            ui -= S[o + np.uint64(1140)] * x3
+            ui -= S[o + np.uint64(1144)] * x4
+            ui -= S[o + np.uint64(1148)] * x5
+            ui -= S[o + np.uint64(1152)] * x6
+            ui -= S[o + np.uint64(1156)] * x7
+            ui -= S[o + np.uint64(1160)] * x8
+            ui -= S[o + np.uint64(1164)] * x9
+            ui -= S[o + np.uint64(1168)] * x10
+            ui -= S[o + np.uint64(1172)] * x11
+            ui -= S[o + np.uint64(1176)] * x12
+            ui -= S[o + np.uint64(1180)] * x13
+            ui -= S[o + np.uint64(1184)] * f0
+            ui -= S[o + np.uint64(1188)] * f1
+            ui -= S[o + np.uint64(1192)] * f2
+            ui -= S[o + np.uint64(1196)] * f3
             S[o + np.uint64(436)] = ui
     return n_air, n_bad
 
 
 @nb.njit(**_JIT)
 def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
-    """Outputs, divergence, high-pass, fuzzy placement (every input pair)."""
+    """Outputs, divergence, high-pass, fuzzy inputs (every input pair)."""
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
@@ -573,11 +572,10 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     hb1 = K[243]
     ha1 = K[244]
     pair = K[246]
-    row_len = K[245]
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
@@ -690,38 +688,65 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             sel2 = pair == 2.0
             pi0 = hy0 if sel2 else (tr0 if sel1 else vb0)
             pj0 = vb0 if sel2 else (rv0 if sel1 else dd0)
+            S[o + np.uint64(552)] = pi0
+            S[o + np.uint64(568)] = pj0
             pi1 = hy1 if sel2 else (tr1 if sel1 else vb1)
             pj1 = vb1 if sel2 else (rv1 if sel1 else dd1)
+            S[o + np.uint64(556)] = pi1
+            S[o + np.uint64(572)] = pj1
             pi2 = hy2 if sel2 else (tr2 if sel1 else vb2)
             pj2 = vb2 if sel2 else (rv2 if sel1 else dd2)
+            S[o + np.uint64(560)] = pi2
+            S[o + np.uint64(576)] = pj2
             pi3 = hy3 if sel2 else (tr3 if sel1 else vb3)
             pj3 = vb3 if sel2 else (rv3 if sel1 else dd3)
-            z0 = S[o + np.uint64(724)]
-            z1 = S[o + np.uint64(728)]
-            z2 = S[o + np.uint64(732)]
-            z3 = S[o + np.uint64(736)]
-            z4 = S[o + np.uint64(740)]
-            z5 = S[o + np.uint64(744)]
-            z6 = S[o + np.uint64(748)]
-            z7 = S[o + np.uint64(752)]
-            z8 = S[o + np.uint64(756)]
-            z9 = S[o + np.uint64(760)]
-            z10 = S[o + np.uint64(764)]
-            z17 = S[o + np.uint64(792)]
-            z18 = S[o + np.uint64(796)]
-            z19 = S[o + np.uint64(800)]
-            z20 = S[o + np.uint64(804)]
-            z21 = S[o + np.uint64(808)]
-            z22 = S[o + np.uint64(812)]
-            z29 = S[o + np.uint64(840)]
-            z30 = S[o + np.uint64(844)]
-            z31 = S[o + np.uint64(848)]
-            z32 = S[o + np.uint64(852)]
-            z33 = S[o + np.uint64(856)]
-            z34 = S[o + np.uint64(860)]
-            zbase = S[o + np.uint64(864)]
-            zivs = S[o + np.uint64(868)]
-            zias = S[o + np.uint64(872)]
+            S[o + np.uint64(564)] = pi3
+            S[o + np.uint64(580)] = pj3
+    return n_air, n_bad
+
+
+@nb.njit(**_JIT)
+def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
+    """Fuzzy placement: cells, triangles and weights of the four lookups."""
+    row_len = K[245]
+    for b in range(nblk):
+        sb = np.uint64(b * 1264)
+        for l in range(4):
+            o = sb + np.uint64(l)
+            pi0 = S[o + np.uint64(552)]
+            pi1 = S[o + np.uint64(556)]
+            pi2 = S[o + np.uint64(560)]
+            pi3 = S[o + np.uint64(564)]
+            pj0 = S[o + np.uint64(568)]
+            pj1 = S[o + np.uint64(572)]
+            pj2 = S[o + np.uint64(576)]
+            pj3 = S[o + np.uint64(580)]
+            z0 = S[o + np.uint64(756)]
+            z1 = S[o + np.uint64(760)]
+            z2 = S[o + np.uint64(764)]
+            z3 = S[o + np.uint64(768)]
+            z4 = S[o + np.uint64(772)]
+            z5 = S[o + np.uint64(776)]
+            z6 = S[o + np.uint64(780)]
+            z7 = S[o + np.uint64(784)]
+            z8 = S[o + np.uint64(788)]
+            z9 = S[o + np.uint64(792)]
+            z10 = S[o + np.uint64(796)]
+            z17 = S[o + np.uint64(824)]
+            z18 = S[o + np.uint64(828)]
+            z19 = S[o + np.uint64(832)]
+            z20 = S[o + np.uint64(836)]
+            z21 = S[o + np.uint64(840)]
+            z22 = S[o + np.uint64(844)]
+            z29 = S[o + np.uint64(872)]
+            z30 = S[o + np.uint64(876)]
+            z31 = S[o + np.uint64(880)]
+            z32 = S[o + np.uint64(884)]
+            z33 = S[o + np.uint64(888)]
+            z34 = S[o + np.uint64(892)]
+            zbase = S[o + np.uint64(896)]
+            zivs = S[o + np.uint64(900)]
+            zias = S[o + np.uint64(904)]
             t = pi0 * zivs
             t = 0.0 if t != t else t
             t = min(max(t, -1.0), 1.0)
@@ -759,11 +784,13 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             vv = 1.0 - vv if flip else vv
             e10 = max(uu - vv, 0.0)
             e01 = max(vv - uu, 0.0)
-            S[o + np.uint64(456)] = kf + 2.0 if flip else kf
-            S[o + np.uint64(460)] = kf if flip else kf + 2.0
-            S[o + np.uint64(464)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(468)] = e01
-            S[o + np.uint64(472)] = e10
+            k0 = kf + 2.0 if flip else kf
+            k1 = kf if flip else kf + 2.0
+            S[o + np.uint64(456)] = k0
+            S[o + np.uint64(460)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(464)] = k1 + m2
+            S[o + np.uint64(468)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(472)] = e01 if e01 > 0.0 else e10
             S[o + np.uint64(476)] = uu - e10
             t = pi1 * zivs
             t = 0.0 if t != t else t
@@ -802,11 +829,13 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             vv = 1.0 - vv if flip else vv
             e10 = max(uu - vv, 0.0)
             e01 = max(vv - uu, 0.0)
-            S[o + np.uint64(480)] = kf + 2.0 if flip else kf
-            S[o + np.uint64(484)] = kf if flip else kf + 2.0
-            S[o + np.uint64(488)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(492)] = e01
-            S[o + np.uint64(496)] = e10
+            k0 = kf + 2.0 if flip else kf
+            k1 = kf if flip else kf + 2.0
+            S[o + np.uint64(480)] = k0
+            S[o + np.uint64(484)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(488)] = k1 + m2
+            S[o + np.uint64(492)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(496)] = e01 if e01 > 0.0 else e10
             S[o + np.uint64(500)] = uu - e10
             t = pi2 * zivs
             t = 0.0 if t != t else t
@@ -845,11 +874,13 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             vv = 1.0 - vv if flip else vv
             e10 = max(uu - vv, 0.0)
             e01 = max(vv - uu, 0.0)
-            S[o + np.uint64(504)] = kf + 2.0 if flip else kf
-            S[o + np.uint64(508)] = kf if flip else kf + 2.0
-            S[o + np.uint64(512)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(516)] = e01
-            S[o + np.uint64(520)] = e10
+            k0 = kf + 2.0 if flip else kf
+            k1 = kf if flip else kf + 2.0
+            S[o + np.uint64(504)] = k0
+            S[o + np.uint64(508)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(512)] = k1 + m2
+            S[o + np.uint64(516)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(520)] = e01 if e01 > 0.0 else e10
             S[o + np.uint64(524)] = uu - e10
             t = pi3 * zivs
             t = 0.0 if t != t else t
@@ -888,13 +919,15 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             vv = 1.0 - vv if flip else vv
             e10 = max(uu - vv, 0.0)
             e01 = max(vv - uu, 0.0)
-            S[o + np.uint64(528)] = kf + 2.0 if flip else kf
-            S[o + np.uint64(532)] = kf if flip else kf + 2.0
-            S[o + np.uint64(536)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(540)] = e01
-            S[o + np.uint64(544)] = e10
+            k0 = kf + 2.0 if flip else kf
+            k1 = kf if flip else kf + 2.0
+            S[o + np.uint64(528)] = k0
+            S[o + np.uint64(532)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(536)] = k1 + m2
+            S[o + np.uint64(540)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(544)] = e01 if e01 > 0.0 else e10
             S[o + np.uint64(548)] = uu - e10
-    return n_air, n_bad
+    return 0
 
 
 @nb.njit(**_JIT)
@@ -904,35 +937,35 @@ def h_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     rate_on = K[230] != 0.0
     rate_step = K[229]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             al = S[o + np.uint64(124)]
-            clip = S[o + np.uint64(716)]
-            nfm = S[o + np.uint64(876)]
+            clip = S[o + np.uint64(748)]
+            nfm = S[o + np.uint64(908)]
             hit = 0.0
-            w = nfm * (S[o + np.uint64(552)] / S[o + np.uint64(568)])
+            w = nfm * (S[o + np.uint64(584)] / S[o + np.uint64(600)])
             S[o + np.uint64(424)] = w
             h = w + 0.5 * (w - S[o + np.uint64(72)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um0 = v
             S[o + np.uint64(72)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(556)] / S[o + np.uint64(572)])
+            w = nfm * (S[o + np.uint64(588)] / S[o + np.uint64(604)])
             S[o + np.uint64(428)] = w
             h = w + 0.5 * (w - S[o + np.uint64(76)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um1 = v
             S[o + np.uint64(76)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(560)] / S[o + np.uint64(576)])
+            w = nfm * (S[o + np.uint64(592)] / S[o + np.uint64(608)])
             S[o + np.uint64(432)] = w
             h = w + 0.5 * (w - S[o + np.uint64(80)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um2 = v
             S[o + np.uint64(80)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(564)] / S[o + np.uint64(580)])
+            w = nfm * (S[o + np.uint64(596)] / S[o + np.uint64(612)])
             S[o + np.uint64(436)] = w
             h = w + 0.5 * (w - S[o + np.uint64(84)]) if ext_on else w
             v = min(max(h, -clip), clip)
@@ -980,11 +1013,11 @@ def h_plain(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     rate_on = K[230] != 0.0
     rate_step = K[229]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             al = S[o + np.uint64(124)]
-            clip = S[o + np.uint64(716)]
+            clip = S[o + np.uint64(748)]
             hit = 0.0
             w = S[o + np.uint64(424)]
             h = w + 0.5 * (w - S[o + np.uint64(72)]) if ext_on else w
@@ -1051,7 +1084,7 @@ def l_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     a2 = K[239]
     inv_2r = K[240]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             al = S[o + np.uint64(124)]
@@ -1103,7 +1136,7 @@ def l_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_m = K[232]
     pe = K[241]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             al = S[o + np.uint64(124)]
@@ -1144,7 +1177,7 @@ def m_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_c = K[236]
     eta_back = K[237]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             w = S[o + np.uint64(124)]
@@ -1205,7 +1238,7 @@ def m_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_m = K[232]
     eta_g = K[233]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             w = S[o + np.uint64(124)]
@@ -1468,7 +1501,7 @@ def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     decay = K[226]
     lgain = K[227]
     for b in range(nblk):
-        sb = np.uint64(b * 1232)
+        sb = np.uint64(b * 1264)
         for l in range(4):
             o = sb + np.uint64(l)
             v = S[o + np.uint64(360)]
@@ -1629,7 +1662,6 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
     power_on = act[A_PLIM] < np.inf
     em = act[A_EM] != 0.0
     flat = surfaces.reshape(surfaces.size)
-    m2i = 2 * (int(surfaces[c0, 0, FZ_STEPS]) + 1) if fuzzy else 0
     # chunk constants, then the step's road values (entries named in _codegen)
     K = np.empty(266)
     fill_constants(K, plant.phi_s, plant.gam_s, plant.phi_a, plant.gam_a, run.sos_k, run.sos_e,
@@ -1676,7 +1708,8 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         # 2b-2e: held value and limits; 3a: metering
         if active:
             if fuzzy:
-                gather(S, nblk, flat, m2i)
+                p_fuzzy(S, K, nblk, first, ext_on)
+                gather(S, nblk, flat)
                 h_fuzzy(S, K, nblk, first, ext_on)
             else:
                 h_plain(S, K, nblk, first, ext_on)

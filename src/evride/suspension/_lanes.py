@@ -118,7 +118,9 @@ S_NEW = _take("new_dead", 1)       # 1.0: diverged at this step
 S_HPY = _take("hp_out", 4)
 S_U = _take("u", 4)                # raw command u_k
 S_UM = _take("um", 4)              # held, limited command
-S_LK = _take("lookup", 6 * 4)      # fuzzy: offsets and weights, corner i at S_LK + 6·i
+S_LK = _take("lookup", 6 * 4)      # fuzzy: 3 node offsets, 3 weights; corner i at S_LK + 6·i
+S_PI = _take("fz_in_i", 4)         # fuzzy inputs of the chosen pair (a_fuzzy to p_fuzzy)
+S_PJ = _take("fz_in_j", 4)
 S_NUM = _take("num", 4)
 S_DEN = _take("den", 4)
 S_XD = _take("x_dense", N_PLANT)   # dense update of airborne lanes
@@ -213,34 +215,37 @@ def mark_diverged(S, sb, b, pc, c0, k, diverged, div_step):  # pragma: no cover 
 
 
 @nb.njit(**JIT)
-def gather(S, nblk, flat, m2):  # pragma: no cover - compiled
-    """The eight table reads and the weighted sums of every block's fuzzy lookups (scalar).
+def gather(S, nblk, flat):  # pragma: no cover - compiled
+    """The table reads and weighted sums of every block's fuzzy lookups (scalar).
 
-    Offsets are exact non-negative floats; read as unsigned integers they need no
-    negative-index wrap-around.
+    Three nodes per lookup, the corners of the cell's triangle (``p_fuzzy`` writes their
+    offsets and weights): kernel 0.2 read the cell's four nodes, but one of its four weights
+    is always exactly zero, so dropping that term leaves every sum the same (tests compare
+    the kernel with :func:`evride.control.fuzzy.surface_lookup`). Offsets are exact
+    non-negative floats, and every index here is unsigned: a signed one costs a
+    negative-index wrap-around test per read of ``S``.
     """
-    mm = np.uint64(m2)
     one = np.uint64(1)
     for b in range(nblk):
-        _gather_block(S, b * NS * W, flat, mm, one)
+        _gather_block(S, np.uint64(b * NS * W), flat, one)
 
 
 @nb.njit(inline="always", **JIT)
-def _gather_block(S, sb, flat, mm, one):  # pragma: no cover - compiled
+def _gather_block(S, sb, flat, one):  # pragma: no cover - compiled
     for i in range(4):
-        lk = sb + (S_LK + 6 * i) * W
+        lk = sb + np.uint64((S_LK + 6 * i) * W)
+        nu = sb + np.uint64((S_NUM + i) * W)
+        de = sb + np.uint64((S_DEN + i) * W)
         for l in range(W):
-            k0 = np.uint64(S[lk + l])
-            k1 = np.uint64(S[lk + W + l])
-            a00 = S[lk + 2 * W + l]
-            a01 = S[lk + 3 * W + l]
-            a10 = S[lk + 4 * W + l]
-            a11 = S[lk + 5 * W + l]
-            S[sb + (S_NUM + i) * W + l] = (a00 * flat[k0] + a01 * flat[k1] + a10 * flat[k0 + mm]
-                                           + a11 * flat[k1 + mm])
-            S[sb + (S_DEN + i) * W + l] = (a00 * flat[k0 + one] + a01 * flat[k1 + one]
-                                           + a10 * flat[k0 + mm + one]
-                                           + a11 * flat[k1 + mm + one])
+            u = np.uint64(l)
+            k0 = np.uint64(S[lk + u])
+            km = np.uint64(S[lk + np.uint64(W) + u])
+            k3 = np.uint64(S[lk + np.uint64(2 * W) + u])
+            a0 = S[lk + np.uint64(3 * W) + u]
+            am = S[lk + np.uint64(4 * W) + u]
+            a3 = S[lk + np.uint64(5 * W) + u]
+            S[nu + u] = (a0 * flat[k0] + am * flat[km]) + a3 * flat[k3]
+            S[de + u] = (a0 * flat[k0 + one] + am * flat[km + one]) + a3 * flat[k3 + one]
 
 
 @nb.njit(**JIT)
