@@ -294,11 +294,17 @@ class Simulation:
         If False the mechanics are unchanged but the actuators' electric power is not drawn
         from the battery (the bookkeeping check: the battery energy difference to a powered run
         is the actuator electric energy).
+    setup : RideSetup, optional
+        The ride setup of another run on the same cycle, road and parameters (its
+        :meth:`ride_setup`), used instead of preparing the same one again: preparing a long
+        cycle's road and plant takes longer than the single run itself. It must come from
+        this cycle, road seed and ``params.simulation.dt_s``.
     """
 
     def __init__(self, params: Parameters, cycle: DriveCycle, *,
                  controller: str | ControllerBatch = "fuzzy", genes: Any = None, seed: int = 1,
-                 profile: Any = None, actuators_powered: bool = True) -> None:
+                 profile: Any = None, actuators_powered: bool = True,
+                 setup: Any = None) -> None:
         if not isinstance(params, Parameters):
             raise ParameterError(f"Simulation: params must be Parameters, got {type(params)}")
         if not isinstance(cycle, DriveCycle):
@@ -326,6 +332,8 @@ class Simulation:
         self.profile = profile
         self.actuators_powered = bool(actuators_powered)
         self._setup: Any = None
+        if setup is not None:
+            self._setup = _checked_setup(setup, params, cycle, seed, profile)
 
     def controller_batch(self) -> ControllerBatch:
         """The controller as a batch of one (:func:`evride.control.make`)."""
@@ -385,6 +393,26 @@ class Simulation:
         return Result(ride=ride, energy=energy, metrics=metrics, params=self.params,
                       seed=self.seed, controller=batch.name, genes=genes,
                       cycle_name=self.cycle.name, actuators_powered=self.actuators_powered)
+
+
+def _checked_setup(setup: Any, params: Parameters, cycle: DriveCycle, seed: int,
+                   profile: Any) -> Any:
+    """``setup`` if it was prepared for this cycle, road and step (ParameterError otherwise)."""
+    from .suspension import RideSetup
+
+    if not isinstance(setup, RideSetup):
+        raise ParameterError(f"Simulation: setup must be a RideSetup, got {type(setup).__name__}")
+    want = None if profile is not None else int(seed)
+    duration = float(cycle.time_s[-1] - cycle.time_s[0])
+    if (setup.cycle_name != cycle.name or setup.seed != want
+            or abs(float(setup.time_s[-1]) - duration) > setup.dt_s):
+        raise ParameterError(
+            f"Simulation: the given setup (cycle {setup.cycle_name!r}, {setup.time_s[-1]:.1f} s, "
+            f"road seed {setup.seed}) was not prepared for cycle {cycle.name!r} ({duration:.1f} "
+            f"s) on road seed {want}")
+    if setup.params != params:
+        raise ParameterError("Simulation: the given setup was prepared with other parameters")
+    return setup
 
 
 def _get(obj: Any, key: str) -> Any:

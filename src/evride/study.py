@@ -666,9 +666,11 @@ def _final_runs(cycle: Any, params: Parameters, ride_params: Parameters, best_ge
 
     runs: dict[str, Any] = {}
     files: dict[str, Any] = {"ride": {}, "energy": {}}
+    setup = None  # one road and plant for the four runs: preparing them costs more than a run
     for key, (controller, tuned) in _RUNS.items():
         sim = Simulation(ride_params, cycle, controller=controller,
-                         genes=best_genes if tuned else None, seed=seed)
+                         genes=best_genes if tuned else None, seed=seed, setup=setup)
+        setup = sim.ride_setup()
         result = sim.run()
         metrics = _floats(result.metrics)
         metrics["km_to_80pct_soh"] = km_to_80pct_soh(params, cycle, result)  # evride.lifetime

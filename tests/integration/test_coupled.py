@@ -160,3 +160,38 @@ def test_simulation_rejects_bad_input(params, cycle) -> None:  # type: ignore[no
         Simulation(params, cycle, controller="skyhook", genes=np.full(15, 0.5))
     with pytest.raises(ParameterError, match=r"seed=-2 must be an integer >= 0"):
         Simulation(params, cycle, seed=-2)
+
+
+def test_shared_setup_gives_the_same_run(params, cycle, powered) -> None:  # type: ignore[no-untyped-def]
+    """A run on another run's setup is that run: same metrics and series, nothing prepared."""
+    first = Simulation(params, cycle, seed=3)
+    again = Simulation(params, cycle, seed=3, setup=first.ride_setup())
+    assert again.ride_setup() is first.ride_setup()
+    res = again.run()
+    for key, value in powered.metrics.items():
+        np.testing.assert_array_equal(np.asarray(res.metrics[key]), np.asarray(value), err_msg=key)
+    for key in ("a_body_z_m_s2", "aw_body_z_m_s2"):
+        np.testing.assert_array_equal(res.ride[key], powered.ride[key], err_msg=key)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"seed": 4}, "road seed 4"),
+    ({"cycle": "short"}, "not prepared for cycle"),
+    ({"params": "class C"}, "other parameters"),
+    ({"setup": "not a setup"}, "must be a RideSetup"),
+])
+def test_shared_setup_must_match(params, cycle, change, message) -> None:  # type: ignore[no-untyped-def]
+    """A setup of another road, cycle or parameter set is refused with a line saying which."""
+    base = Simulation(params, cycle, seed=3).ride_setup()
+    kw = {"seed": 3, "setup": base}
+    p, c = params, cycle
+    if "seed" in change:
+        kw["seed"] = change["seed"]
+    if "cycle" in change:
+        c = cycles.load("udds").head(DURATION_S / 2)
+    if "params" in change:
+        p = params.replace(road={"iso_class": "C"})
+    if "setup" in change:
+        kw["setup"] = change["setup"]
+    with pytest.raises(ParameterError, match=message):
+        Simulation(p, c, **kw)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import numpy as np
 import pandas as pd
@@ -206,3 +207,31 @@ def test_bad_summary_shapes_are_one_line_data_errors(tmp_path, capsys, obj, matc
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(tmp_path) in err[0]
     assert not (tmp_path / "report.html").exists()
+
+
+def _line_figure(k: int):  # type: ignore[no-untyped-def]
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3, 2))
+    fig.add_subplot().plot([0, 1, 2], [0, k, 2 * k])
+    return fig
+
+
+def _missing():  # type: ignore[no-untyped-def]
+    raise KeyError("road_FL_m")
+
+
+def test_figures_drawn_in_workers_match_the_sequential_bytes(tmp_path, monkeypatch):
+    """Figures drawn by forked workers: in order, the same PNG bytes, a missing key reported."""
+    builders = [(f"f{k}.png", lambda k=k: _line_figure(k)) for k in range(3)]
+    builders.insert(1, ("bad.png", _missing))
+    par, seq = tmp_path / "par", tmp_path / "seq"
+    par.mkdir()
+    seq.mkdir()
+    assert report._draw_figures(builders, par) == [None, "'road_FL_m'", None, None]
+    monkeypatch.setattr(os, "sched_getaffinity", lambda _: {0})  # one CPU: drawn in turn
+    assert report._draw_figures(builders, seq) == [None, "'road_FL_m'", None, None]
+    for k in range(3):
+        assert (par / f"f{k}.png").read_bytes() == (seq / f"f{k}.png").read_bytes()
+    assert not (par / "bad.png").exists()
+    assert report._PENDING == []
