@@ -298,7 +298,8 @@ class Simulation:
         The ride setup of another run on the same cycle, road and parameters (its
         :meth:`ride_setup`), used instead of preparing the same one again: preparing a long
         cycle's road and plant takes longer than the single run itself. It must come from
-        this cycle, road seed and ``params.simulation.dt_s``.
+        this cycle, road seed and parameters (the recording interval
+        ``simulation.output_dt_s`` may differ: a setup does not depend on it).
     """
 
     def __init__(self, params: Parameters, cycle: DriveCycle, *,
@@ -410,7 +411,10 @@ def _checked_setup(setup: Any, params: Parameters, cycle: DriveCycle, seed: int,
             f"Simulation: the given setup (cycle {setup.cycle_name!r}, {setup.time_s[-1]:.1f} s, "
             f"road seed {setup.seed}) was not prepared for cycle {cycle.name!r} ({duration:.1f} "
             f"s) on road seed {want}")
-    if setup.params != params:
+    # the recording interval is the run's own: a setup does not depend on it
+    same_dt = setup.dt_s == params.simulation.dt_s
+    if not same_dt or setup.params.replace(
+            simulation={"output_dt_s": params.simulation.output_dt_s}) != params:
         raise ParameterError("Simulation: the given setup was prepared with other parameters")
     return setup
 

@@ -597,7 +597,7 @@ def _run_cycle(name: str, cycle: Any, params: Parameters, ride_params: Parameter
     best_genes = np.asarray(opt.best_genes, dtype=float).reshape(-1)
     rel = Path(_cycle_dir(name))
     runs, files = _final_runs(cycle, params, ride_params, best_genes, opt.reference, seed=seed,
-                              stage=stage, rel=rel)
+                              stage=stage, rel=rel, setup=evaluator.setup)
     files["traction_power"] = _write_traction_power(cycle, params, stage, rel)
     hist, pop_J, ga_files = _write_ga_tables(opt, stage, rel)
     files.update(ga_files)
@@ -653,12 +653,14 @@ def _cycle_ga(name: str, cycle: Any, params: Parameters, *, seed: int, populatio
 
 
 def _final_runs(cycle: Any, params: Parameters, ride_params: Parameters, best_genes: np.ndarray,
-                reference: Any, *, seed: int, stage: Path, rel: Path
+                reference: Any, *, seed: int, stage: Path, rel: Path, setup: Any = None
                 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Single runs of the four controllers (:data:`_RUNS`) on the study's road.
 
     Writes their ride and energy series into ``stage/rel/runs/``; returns the runs (metrics and
-    objective terms) and the ``files`` block (``ride``, ``energy``).
+    objective terms) and the ``files`` block (``ride``, ``energy``). ``setup``: the GA
+    evaluator's prepared road and plant (the same cycle, road seed and parameters), shared by
+    the four runs; prepared once here when not given.
     """
     from .lifetime import km_to_80pct_soh
     from .objective import objective_terms
@@ -666,7 +668,7 @@ def _final_runs(cycle: Any, params: Parameters, ride_params: Parameters, best_ge
 
     runs: dict[str, Any] = {}
     files: dict[str, Any] = {"ride": {}, "energy": {}}
-    setup = None  # one road and plant for the four runs: preparing them costs more than a run
+    # one road and plant for the four runs: preparing them costs more than a run
     for key, (controller, tuned) in _RUNS.items():
         sim = Simulation(ride_params, cycle, controller=controller,
                          genes=best_genes if tuned else None, seed=seed, setup=setup)

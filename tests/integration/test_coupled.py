@@ -195,3 +195,14 @@ def test_shared_setup_must_match(params, cycle, change, message) -> None:  # typ
         kw["setup"] = change["setup"]
     with pytest.raises(ParameterError, match=message):
         Simulation(p, c, **kw)
+
+
+def test_shared_setup_ignores_the_recording_interval(params, cycle) -> None:  # type: ignore[no-untyped-def]
+    """A run that records more sparsely may share the setup (it does not depend on that)."""
+    first = Simulation(params, cycle, seed=3)
+    sparse = params.replace(simulation={"output_dt_s": 10 * params.simulation.dt_s})
+    res = Simulation(sparse, cycle, seed=3, setup=first.ride_setup()).run()
+    ref = Simulation(sparse, cycle, seed=3).run()
+    for key, value in ref.metrics.items():
+        np.testing.assert_array_equal(np.asarray(res.metrics[key]), np.asarray(value), err_msg=key)
+    assert res.ride["time_s"].size == ref.ride["time_s"].size
