@@ -379,6 +379,24 @@ def _rest() -> list[str]:
     return out
 
 
+def _road_increment(nz: int, nr: int, nz1: int, ng: int) -> list[str]:
+    """The step's mode-0 road increment Γ_r0·z_k + Γ_r1·z_k+1 + γ into ``K[nr:nr + 14]``
+    (run_chunk, once per step for the whole chunk), in kernel 0.2's order: per row, γ, then
+    wheel by wheel ``+= Γ_r0·z + Γ_r1·z'``. One loop over the rows per wheel, every operand in
+    ``K`` at literal offsets, so LLVM vectorises them without alias checks (the scalar loop
+    over rows and wheels cost ~3 % of a fuzzy step at P = 20)."""
+    ind = " " * 8
+    out = [f"{ind}za0 = K[{nz}]", f"{ind}za1 = K[{nz + 1}]", f"{ind}za2 = K[{nz + 2}]",
+           f"{ind}za3 = K[{nz + 3}]", f"{ind}zb0 = K[{nz1}]", f"{ind}zb1 = K[{nz1 + 1}]",
+           f"{ind}zb2 = K[{nz1 + 2}]", f"{ind}zb3 = K[{nz1 + 3}]",
+           f"{ind}for r in range({N_PLANT}):", f"{ind}    K[{nr} + r] = K[{ng} + r]"]
+    for j in range(4):
+        g0, g1 = ng + N_PLANT * (1 + j), ng + N_PLANT * (5 + j)
+        out += [f"{ind}for r in range({N_PLANT}):",
+                f"{ind}    K[{nr} + r] += K[{g0} + r] * za{j} + K[{g1} + r] * zb{j}"]
+    return out
+
+
 # ------------------------------------------------------------------------ the functions
 def _constant_table() -> list[tuple[str, str]]:
     """(name, expression) of every chunk constant: the entries of ``K``, filled once per chunk
@@ -511,8 +529,10 @@ def generate() -> str:
     for name, doc, body, counts in _stages():
         lines += _stage(name, doc, body, counts)
     nk = len(_constant_table())
-    lines.append(run.replace("@NK@", str(nk + 4 + N_PLANT)).replace("@NZ@", str(nk))
-                 .replace("@NR@", str(nk + 4)).rstrip())
+    nr, nz1, ng = nk + 4, nk + 4 + N_PLANT, nk + 8 + N_PLANT
+    lines.append(run.replace("@NK@", str(ng + 9 * N_PLANT)).replace("@NZ@", str(nk))
+                 .replace("@NZ1@", str(nz1)).replace("@NG@", str(ng))
+                 .replace("@ROAD@", "\n".join(_road_increment(nk, nr, nz1, ng))).rstrip())
     return "\n".join(lines) + "\n"
 
 

@@ -29,6 +29,7 @@ from ._lanes import (
     dense_commit,
     dense_update,
     fill_constants,
+    fill_road,
     flush_interval,
     freeze,
     gather,
@@ -36,13 +37,11 @@ from ._lanes import (
     mark_diverged,
     pack,
     record_row,
-    road_increment,
 )
 from .layout import (
     A_EM,
     A_FLIM,
     A_PLIM,
-    N_PLANT,
 )
 
 __all__ = ["run_chunk"]
@@ -1663,7 +1662,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
     em = act[A_EM] != 0.0
     flat = surfaces.reshape(surfaces.size)
     # chunk constants, then the step's road values (entries named in _codegen)
-    K = np.empty(266)
+    K = np.empty(396)
     fill_constants(K, plant.phi_s, plant.gam_s, plant.phi_a, plant.gam_a, run.sos_k, run.sos_e,
                    corner, body, act, ctrl.hp, plant.lag_decay, float(surfaces.shape[2]),
                    liftoff, pair)
@@ -1672,7 +1671,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
          ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk)
     zk = np.zeros(4)
     zk1 = np.zeros(4)
-    rinc = K[252:252 + N_PLANT]  # a view: the increment is written where the stages read it
+    fill_road(K, plant.gr0_m, plant.gc_m, plant.gr1_m, 270)
     n_dead = 0
     cur_seg = seg_index[0] if n_steps > 0 else 0
     record = rec_stride > 0 and ch == 0
@@ -1684,9 +1683,27 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         if seg != cur_seg:
             flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
             cur_seg = seg
-        road_increment(plant.gr0_m, plant.gr1_m, plant.gc_m, zk, zk1, rinc)
         for j in range(4):  # the step's road heights, after the chunk constants (see _codegen)
             K[248 + j] = zk[j]
+            K[266 + j] = zk1[j]
+        za0 = K[248]
+        za1 = K[249]
+        za2 = K[250]
+        za3 = K[251]
+        zb0 = K[266]
+        zb1 = K[267]
+        zb2 = K[268]
+        zb3 = K[269]
+        for r in range(14):
+            K[252 + r] = K[270 + r]
+        for r in range(14):
+            K[252 + r] += K[284 + r] * za0 + K[340 + r] * zb0
+        for r in range(14):
+            K[252 + r] += K[298 + r] * za1 + K[354 + r] * zb1
+        for r in range(14):
+            K[252 + r] += K[312 + r] * za2 + K[368 + r] * zb2
+        for r in range(14):
+            K[252 + r] += K[326 + r] * za3 + K[382 + r] * zb3
         first = k == 0
         ext_on = run.extrapolate and k > 0
         rec_now = record and k % rec_stride == 0

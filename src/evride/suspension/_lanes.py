@@ -179,13 +179,18 @@ def pack(S, x0, kind_fuzzy, kind_lqr, c_sky, surfaces, inv_vs, inv_as, f_max, lq
 
 
 @nb.njit(**JIT)
-def road_increment(gr0, gr1, gc, zk, zk1, rinc):  # pragma: no cover - compiled
-    """Mode-0 road and constant increment Γ_r0·z_k + Γ_r1·z_k+1 + γ (shared by a chunk)."""
+def fill_road(K, gr0, gc, gr1, base):  # pragma: no cover - compiled
+    """Mode-0 road matrices into ``K`` from ``base``, column-major: γ, then Γ_r0 and Γ_r1 with
+    wheel j's column at ``base + N_PLANT·(1 + j)`` and ``base + N_PLANT·(5 + j)``.
+
+    In ``K`` with the increment they make, column by column: the step's loops over the 14
+    rows then vectorise, all reads and writes in one array (no run-time alias check).
+    """
     for r in range(N_PLANT):
-        s_ = gc[0, r]
+        K[base + r] = gc[0, r]
         for j in range(4):
-            s_ += gr0[0, r, j] * zk[j] + gr1[0, r, j] * zk1[j]
-        rinc[r] = s_
+            K[base + N_PLANT * (1 + j) + r] = gr0[0, r, j]
+            K[base + N_PLANT * (5 + j) + r] = gr1[0, r, j]
 
 
 @nb.njit(**JIT)
