@@ -433,6 +433,34 @@ def test_bad_inputs() -> None:
         run_ride_batch(object(), ControllerBatch.passive())  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="chunk_size"):
         run_ride_batch(setup, ControllerBatch.passive(), chunk_size=0)
-    bad = ControllerBatch(FUZZY, np.zeros(1), np.full((1, 3, 3), np.nan), 1.0, 1.0, 100.0)
+    with pytest.raises(ParameterError, match="rows per candidate"):
+        ControllerBatch(FUZZY, np.zeros(1), np.full((1, 3, 3), np.nan), 1.0, 1.0, 100.0)
+    bad = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
+    bad.surfaces[0, 1:] = np.nan  # a header the kernel accepts, tables that are not finite
     with pytest.raises(ParameterError, match="finite"):
         run_ride_batch(setup, bad)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda s: s[:, :, :-2], "rows of 2"),
+    (lambda s: s[:, :-1], "rows per candidate"),
+])
+def test_fuzzy_tables_of_another_shape_are_refused(edit, match) -> None:
+    """The kernel reads the tables at offsets from their header: a table of another shape
+    than its header says is refused when the batch is made."""
+    params = get_parameter_set("paper")
+    ok = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
+    with pytest.raises(ParameterError, match=match):
+        dataclasses.replace(ok, surfaces=np.ascontiguousarray(edit(ok.surfaces)))
+
+
+def test_fuzzy_breakpoints_out_of_order_are_refused() -> None:
+    """The segment index is the count of breakpoints below the input, so they must increase."""
+    from evride.suspension.layout import FZ_BP
+
+    params = get_parameter_set("paper")
+    ok = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
+    s = ok.surfaces.copy()
+    s[0, 0, FZ_BP[1] + 1], s[0, 0, FZ_BP[1] + 2] = s[0, 0, FZ_BP[1] + 2], s[0, 0, FZ_BP[1] + 1]
+    with pytest.raises(ParameterError, match="input 2 breakpoints"):
+        dataclasses.replace(ok, surfaces=s)

@@ -33,6 +33,32 @@ __all__ = ["CONTROLLER_NAMES", "FUZZY", "FUZZY_INPUT_PAIRS", "LQR", "PAPER_CONTR
 _SCALES = ("velocity_scale_m_per_s", "acceleration_scale_m_per_s2", "max_force_N")
 
 
+def _check_fuzzy_tables(s: np.ndarray) -> None:
+    """Refuse fuzzy tables whose header :func:`evride.control.fuzzy.control_tables` cannot have
+    written: the kernel computes its table offsets from the header (five strictly increasing
+    breakpoints in (−1, 1) per input, so that a segment index is the count of breakpoints
+    below the input; m − 1 ≥ 1 nodes per segment, rows of 2·m·m)."""
+    from ..suspension.layout import FZ_BP, FZ_STEPS, FZ_TABLE_ROWS  # (suspension imports us)
+
+    if s.shape[1] != FZ_TABLE_ROWS:
+        raise ParameterError(f"ControllerBatch: fuzzy surfaces of shape {s.shape} must have "
+                             f"{FZ_TABLE_ROWS} rows per candidate (evride.control.fuzzy)")
+    steps = s[:, 0, FZ_STEPS]
+    m = steps[0] + 1.0
+    if not (np.all(steps == steps[0]) and steps[0] >= 1.0 and steps[0] == np.floor(steps[0])
+            and s.shape[2] == 2 * m * m):
+        raise ParameterError(f"ControllerBatch: fuzzy table headers give m - 1 = "
+                             f"{np.unique(steps).tolist()} for rows of {s.shape[2]}; need one "
+                             "integer m - 1 >= 1 with rows of 2·m·m")
+    for v in range(2):
+        bp = s[:, 0, FZ_BP[v]:FZ_BP[v] + 5]
+        if not (np.all(np.isfinite(bp)) and np.all(bp > -1.0) and np.all(bp < 1.0)
+                and np.all(np.diff(bp, axis=1) > 0.0)):
+            raise ParameterError(f"ControllerBatch: fuzzy table headers hold input {v + 1} "
+                                 "breakpoints that are not 5 strictly increasing values in "
+                                 "(-1, 1)")
+
+
 @dataclass(frozen=True, eq=False)
 class ControllerBatch:
     """P controllers of one kind, as arrays.
@@ -107,6 +133,8 @@ class ControllerBatch:
                 f"ControllerBatch: surfaces shape {s.shape} must be 3-D with P = {c.shape[0]}")
         object.__setattr__(self, "skyhook_damping_Ns_per_m", c)
         object.__setattr__(self, "surfaces", s)
+        if self.kind == FUZZY:
+            _check_fuzzy_tables(s)
         for name in _SCALES:
             try:
                 v = np.asarray(getattr(self, name), dtype=np.float64)

@@ -754,7 +754,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z2
             g4 = t > z3
             g5 = t > z4
-            ixa = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            ixa = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z4 if g5 else (z3 if g4 else (z2 if g3 else (z1 if g2 else (z0 if g1 else -1.0))))
             sc = z22 if g5 else (z21 if g4 else (z20 if g3 else (z19 if g2 else (z18 if g1 else z17))))
             fxa = (t - sx) * sc
@@ -766,7 +766,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z7
             g4 = t > z8
             g5 = t > z9
-            iya = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            iya = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z9 if g5 else (z8 if g4 else (z7 if g3 else (z6 if g2 else (z5 if g1 else -1.0))))
             sc = z34 if g5 else (z33 if g4 else (z32 if g3 else (z31 if g2 else (z30 if g1 else z29))))
             fya = (t - sx) * sc
@@ -799,7 +799,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z2
             g4 = t > z3
             g5 = t > z4
-            ixa = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            ixa = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z4 if g5 else (z3 if g4 else (z2 if g3 else (z1 if g2 else (z0 if g1 else -1.0))))
             sc = z22 if g5 else (z21 if g4 else (z20 if g3 else (z19 if g2 else (z18 if g1 else z17))))
             fxa = (t - sx) * sc
@@ -811,7 +811,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z7
             g4 = t > z8
             g5 = t > z9
-            iya = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            iya = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z9 if g5 else (z8 if g4 else (z7 if g3 else (z6 if g2 else (z5 if g1 else -1.0))))
             sc = z34 if g5 else (z33 if g4 else (z32 if g3 else (z31 if g2 else (z30 if g1 else z29))))
             fya = (t - sx) * sc
@@ -844,7 +844,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z2
             g4 = t > z3
             g5 = t > z4
-            ixa = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            ixa = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z4 if g5 else (z3 if g4 else (z2 if g3 else (z1 if g2 else (z0 if g1 else -1.0))))
             sc = z22 if g5 else (z21 if g4 else (z20 if g3 else (z19 if g2 else (z18 if g1 else z17))))
             fxa = (t - sx) * sc
@@ -856,7 +856,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z7
             g4 = t > z8
             g5 = t > z9
-            iya = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            iya = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z9 if g5 else (z8 if g4 else (z7 if g3 else (z6 if g2 else (z5 if g1 else -1.0))))
             sc = z34 if g5 else (z33 if g4 else (z32 if g3 else (z31 if g2 else (z30 if g1 else z29))))
             fya = (t - sx) * sc
@@ -889,7 +889,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z2
             g4 = t > z3
             g5 = t > z4
-            ixa = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            ixa = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z4 if g5 else (z3 if g4 else (z2 if g3 else (z1 if g2 else (z0 if g1 else -1.0))))
             sc = z22 if g5 else (z21 if g4 else (z20 if g3 else (z19 if g2 else (z18 if g1 else z17))))
             fxa = (t - sx) * sc
@@ -901,7 +901,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             g3 = t > z7
             g4 = t > z8
             g5 = t > z9
-            iya = (((1.0 if g1 else 0.0) + (1.0 if g2 else 0.0)) + ((1.0 if g3 else 0.0) + (1.0 if g4 else 0.0))) + (1.0 if g5 else 0.0)
+            iya = 5.0 if g5 else (4.0 if g4 else (3.0 if g3 else (2.0 if g2 else (1.0 if g1 else 0.0))))
             sx = z9 if g5 else (z8 if g4 else (z7 if g3 else (z6 if g2 else (z5 if g1 else -1.0))))
             sc = z34 if g5 else (z33 if g4 else (z32 if g3 else (z31 if g2 else (z30 if g1 else z29))))
             fya = (t - sx) * sc
