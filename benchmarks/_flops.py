@@ -30,9 +30,12 @@ STAGES: dict[str, int] = {
     "outputs": 19 * 4 + 20 + 16,
     # stage 2a, skyhook: -c_sh * v_b per corner
     "command_skyhook": 4,
-    # stage 2a, fuzzy, per lookup: two axes x (scale 1, node coordinate 2, segment sum 4),
-    # placement 23, the two weighted sums 14, -F_max * N / D 2; four lookups
-    "command_fuzzy": 4 * (2 * 7 + 23 + 14 + 2),
+    # stage 2a, fuzzy, per lookup: two axes x (scale 1, node coordinate 2; the segment is
+    # selected, not counted), placement 25 (with the offsets of the triangle's third node),
+    # the two weighted sums of three nodes 10, -F_max * N / D 2; four lookups. (Before
+    # evride 0.3's p_fuzzy stage: segment sums 4 per axis, placement 23, four-node sums 14,
+    # 212 in all: the same results from 40 fewer flops.)
+    "command_fuzzy": 4 * (2 * 3 + 25 + 10 + 2),
     # stage 2b: mid-step extrapolation 3 per corner, limit counter 2
     "hold": 4 * 3 + 2,
     # stage 3a (ideal electrical model): per corner F*v, consumed, regenerated, electric

@@ -433,7 +433,7 @@ def test_bad_inputs() -> None:
         run_ride_batch(object(), ControllerBatch.passive())  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="chunk_size"):
         run_ride_batch(setup, ControllerBatch.passive(), chunk_size=0)
-    with pytest.raises(ParameterError, match="rows per candidate"):
+    with pytest.raises(ParameterError, match=r"2\*m\*m"):
         ControllerBatch(FUZZY, np.zeros(1), np.full((1, 3, 3), np.nan), 1.0, 1.0, 100.0)
     bad = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
     bad.surfaces[0, 1:] = np.nan  # a header the kernel accepts, tables that are not finite
@@ -442,8 +442,8 @@ def test_bad_inputs() -> None:
 
 
 @pytest.mark.parametrize("edit, match", [
-    (lambda s: s[:, :, :-2], "rows of 2"),
-    (lambda s: s[:, :-1], "rows per candidate"),
+    (lambda s: s[:, :, :-2], r"2\*m\*m"),
+    (lambda s: s[:, :-1], r"2\*m\*m"),
 ])
 def test_fuzzy_tables_of_another_shape_are_refused(edit, match) -> None:
     """The kernel reads the tables at offsets from their header: a table of another shape
@@ -452,6 +452,17 @@ def test_fuzzy_tables_of_another_shape_are_refused(edit, match) -> None:
     ok = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
     with pytest.raises(ParameterError, match=match):
         dataclasses.replace(ok, surfaces=np.ascontiguousarray(edit(ok.surfaces)))
+
+
+def test_fuzzy_header_of_another_m_is_refused() -> None:
+    from evride.suspension.layout import FZ_STEPS
+
+    params = get_parameter_set("paper")
+    ok = fuzzy_batch(fuzzy.default_genes(params.control)[None, :], params.control)
+    s = ok.surfaces.copy()
+    s[0, 0, FZ_STEPS] += 2.0
+    with pytest.raises(ParameterError, match="m - 1"):
+        dataclasses.replace(ok, surfaces=s)
 
 
 def test_fuzzy_breakpoints_out_of_order_are_refused() -> None:

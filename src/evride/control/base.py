@@ -35,21 +35,17 @@ _SCALES = ("velocity_scale_m_per_s", "acceleration_scale_m_per_s2", "max_force_N
 
 def _check_fuzzy_tables(s: np.ndarray) -> None:
     """Refuse fuzzy tables whose header :func:`evride.control.fuzzy.control_tables` cannot have
-    written: the kernel computes its table offsets from the header (five strictly increasing
-    breakpoints in (−1, 1) per input, so that a segment index is the count of breakpoints
-    below the input; m − 1 ≥ 1 nodes per segment, rows of 2·m·m)."""
-    from ..suspension.layout import FZ_BP, FZ_STEPS, FZ_TABLE_ROWS  # (suspension imports us)
+    written: the kernel computes its table offsets from the header (m − 1 nodes per segment
+    matching the rows of 2·m·m; five strictly increasing breakpoints in (−1, 1) per input, so
+    that the segment index is the last breakpoint below the input)."""
+    from ..suspension.layout import FZ_BP, FZ_STEPS  # (the suspension package imports us)
+    from .fuzzy import table_points
 
-    if s.shape[1] != FZ_TABLE_ROWS:
-        raise ParameterError(f"ControllerBatch: fuzzy surfaces of shape {s.shape} must have "
-                             f"{FZ_TABLE_ROWS} rows per candidate (evride.control.fuzzy)")
+    m = table_points(s)
     steps = s[:, 0, FZ_STEPS]
-    m = steps[0] + 1.0
-    if not (np.all(steps == steps[0]) and steps[0] >= 1.0 and steps[0] == np.floor(steps[0])
-            and s.shape[2] == 2 * m * m):
+    if not np.all(steps == m - 1):
         raise ParameterError(f"ControllerBatch: fuzzy table headers give m - 1 = "
-                             f"{np.unique(steps).tolist()} for rows of {s.shape[2]}; need one "
-                             "integer m - 1 >= 1 with rows of 2·m·m")
+                             f"{np.unique(steps).tolist()} for tables of m = {m} nodes per axis")
     for v in range(2):
         bp = s[:, 0, FZ_BP[v]:FZ_BP[v] + 5]
         if not (np.all(np.isfinite(bp)) and np.all(bp > -1.0) and np.all(bp < 1.0)

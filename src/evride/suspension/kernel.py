@@ -63,11 +63,14 @@ Only IEEE operations in a fixed order per candidate, no fast-math, no reductions
 candidates: a candidate's numbers do not depend on the batch it is in or its position.
 
 The fuzzy command. :func:`evride.control.fuzzy.surface_lookup` is not called per candidate:
-the same arithmetic, operation for operation (bit for bit the same u), is written out in the
-stages of :mod:`._codegen` (``_fuzzy_place``: segment, cell, triangle and weights of the four
-lookups, vectorised; :func:`._lanes.gather`: the eight table reads, scalar; the division
-N/D at the start of the hold stage, vectorised). A change to ``surface_lookup``'s arithmetic
-must be made there too.
+the same arithmetic (bit for bit the same u) is written out in the stages of :mod:`._codegen`
+(``_fuzzy_place``, stage ``p_fuzzy``: segment, cell, triangle and weights of the four lookups,
+vectorised; :func:`._lanes.gather`: the table reads, scalar; the division N/D at the start
+of the hold stage, vectorised). Two steps differ in form only: the segment is the last
+breakpoint below the input rather than a count of them (equal, as breakpoints strictly
+increase: ControllerBatch checks the table headers), and only the cell triangle's three
+nodes are read (the fourth node's weight is exactly zero, so its term never changed a sum).
+A change to ``surface_lookup``'s arithmetic must be made there too.
 """
 
 from __future__ import annotations
