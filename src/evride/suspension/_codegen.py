@@ -406,7 +406,9 @@ def _constant_table() -> list[tuple[str, str]]:
     from the kernel's arrays and loaded by each stage function at its start.
 
     After them ``K`` holds the step's values, rewritten every step: the road under the four
-    wheels at t_k, then the 14 rows of the mode-0 road increment. In ``K`` rather than as
+    wheels at t_k, the 14 rows of the mode-0 road increment, the road at t_k+1; then the
+    mode-0 road matrices it is made from (γ, Γ_r0, Γ_r1 column by column, filled once per
+    chunk by ``_lanes.fill_road``; see :func:`_road_increment`). In ``K`` rather than as
     arrays of their own because every array argument costs its call: two fewer arrays per
     stage call gave −20 % on passive and −5 % on fuzzy (benchmarks/README.md).
     """
