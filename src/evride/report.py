@@ -751,30 +751,54 @@ def _draw_one(index: int) -> str | None:
     return None
 
 
+def _warm_matplotlib() -> None:
+    """Draw a small labelled figure: matplotlib's lazy start-up (fonts, text layout, the Agg
+    renderer, ~1 s) is then paid once, before the workers fork, instead of in each."""
+    import io
+
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 1.5), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot([0, 1], [0, 1], label="x")
+    ax.set_xlabel("time (s)")
+    ax.set_title("t")
+    ax.legend()
+    fig.savefig(io.BytesIO(), format="png", dpi=50)
+
+
 def _draw_figures(builders: Sequence[tuple[str, Callable[[], Any]]], folder: Path
                   ) -> list[str | None]:
     """Draw and save every figure into ``folder``; per figure the missing key, or None.
 
     matplotlib draws under the GIL, so threads would not help: on two or more CPUs the
     figures are drawn by forked worker processes (the same bytes; 9 figures of ``evride
-    reproduce`` in about half the ~6 s). Sequential where fork is not the platform's way
-    (macOS, Windows) or from a daemonic process (a dask worker cannot have children).
+    reproduce`` in 4.0–4.5 s instead of 5.6–5.9 s). Sequential where fork is not the platform's way
+    (macOS, Windows) or from a daemonic process (a dask worker cannot have children), and
+    again in this process if a worker dies: numba's OpenMP threading layer ends a forked
+    child that enters a parallel region (no figure does today).
     """
     import multiprocessing as mp
     import os
     import sys
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
 
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     jobs = min(len(builders), cpus or 1, 4)
     _PENDING[:] = [(name, build, folder) for name, build in builders]
     try:
-        if (jobs < 2 or not sys.platform.startswith("linux")
-                or mp.current_process().daemon):
-            return [_draw_one(i) for i in range(len(builders))]
-        import matplotlib.figure  # noqa: F401  (imported once, before the fork)
+        if jobs >= 2 and sys.platform.startswith("linux") and not mp.current_process().daemon:
+            _warm_matplotlib()  # once here, not once per worker
 
-        with mp.get_context("fork").Pool(jobs) as pool:
-            return pool.map(_draw_one, range(len(builders)), chunksize=1)
+            try:
+                # a fork start forks every worker at the first submit, before the
+                # executor's own thread starts
+                with ProcessPoolExecutor(jobs, mp_context=mp.get_context("fork")) as pool:
+                    return list(pool.map(_draw_one, range(len(builders))))
+            except BrokenProcessPool:
+                pass
+        return [_draw_one(i) for i in range(len(builders))]
     finally:
         _PENDING.clear()
 

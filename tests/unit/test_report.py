@@ -235,3 +235,25 @@ def test_figures_drawn_in_workers_match_the_sequential_bytes(tmp_path, monkeypat
         assert (par / f"f{k}.png").read_bytes() == (seq / f"f{k}.png").read_bytes()
     assert not (par / "bad.png").exists()
     assert report._PENDING == []
+
+
+def _parallel_numba_figure():  # type: ignore[no-untyped-def]
+    """A figure whose drawing runs numba parallel code (the fuzzy tables, OpenMP layer)."""
+    from evride.control.fuzzy import default_genes, fuzzy_batch
+    from evride.params import get_parameter_set
+
+    control = get_parameter_set("paper").control
+    k = float(fuzzy_batch(default_genes(control)[None, :], control).surfaces[0, 0, 0])
+    return _line_figure(int(k) + 1)
+
+
+def test_figures_survive_a_worker_that_dies(tmp_path):
+    """A worker ended by numba's OpenMP fork check: the figures are drawn here instead."""
+    from evride.control.fuzzy import default_genes, fuzzy_batch
+    from evride.params import get_parameter_set
+
+    control = get_parameter_set("paper").control
+    fuzzy_batch(default_genes(control)[None, :], control)  # the parent uses the parallel layer
+    builders = [("a.png", _parallel_numba_figure), ("b.png", lambda: _line_figure(2))]
+    assert report._draw_figures(builders, tmp_path) == [None, None]
+    assert (tmp_path / "a.png").stat().st_size > 0 and (tmp_path / "b.png").stat().st_size > 0
