@@ -155,3 +155,22 @@ def test_population_speed():
 def test_bad_input(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         simulate_battery(params=BP, **kwargs)
+
+
+def test_scalar_interp_is_numpys_value_bit_for_bit() -> None:
+    """The battery kernels' allocation-free interpolation returns np.interp's value exactly:
+    between nodes, on nodes, at and beyond the ends, for NaN and infinite inputs."""
+    from evride.powertrain.battery import _interp
+
+    rng = np.random.default_rng(11)
+    tables = [(np.linspace(0.0, 1.0, 21), rng.uniform(3.0, 4.2, 21)),
+              (np.sort(rng.uniform(-1.0, 1.0, 7)), rng.normal(size=7)),
+              (np.array([0.0, 0.5, 0.5, 1.0]), np.array([1.0, 2.0, 3.0, 4.0])),  # a repeated node
+              (np.array([0.2]), np.array([5.0]))]
+    for xp, fp in tables:
+        xs = np.concatenate([rng.uniform(xp[0] - 0.2, xp[-1] + 0.2, 400), xp,
+                             np.nextafter(xp, np.inf), np.nextafter(xp, -np.inf),
+                             [np.nan, np.inf, -np.inf]])
+        got = np.array([_interp(float(x), xp, fp) for x in xs])
+        want = np.interp(xs, xp, fp)
+        assert got.tobytes() == want.tobytes()

@@ -230,6 +230,45 @@ def _rint_solve(req, soc, voc, rdis, rchg, dtk, cap_As, eta_c,  # pragma: no cov
 
 
 
+@njit(cache=True, inline="always")
+def _interp(x, xp, fp):  # pragma: no cover - compiled
+    """``np.interp(x, xp, fp)`` for one float ``x`` and sorted ``xp``, the same value.
+
+    numba's ``np.interp`` allocates two arrays per scalar call (its result and the slopes),
+    which made the battery kernels' two to six calls per step most of their time. This is
+    its arithmetic for one point (numpy's ``arr_interp``): the last node at or below ``x``,
+    the end values outside, the node's value on a node, the slope formula between, and the
+    other-side retry when that gives NaN.
+    """
+    n = xp.shape[0]
+    if n == 1:
+        return fp[0]
+    if x != x:
+        return x
+    if x > xp[n - 1]:
+        return fp[n - 1]
+    if x < xp[0]:
+        return fp[0]
+    lo = 0
+    hi = n
+    while hi - lo > 1:  # the last j with xp[j] <= x
+        mid = (lo + hi) >> 1
+        if x >= xp[mid]:
+            lo = mid
+        else:
+            hi = mid
+    j = lo
+    if j == n - 1 or xp[j] == x:
+        return fp[j]
+    slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+    r = slope * (x - xp[j]) + fp[j]
+    if r != r:
+        r = slope * (x - xp[j + 1]) + fp[j + 1]
+        if r != r and fp[j] == fp[j + 1]:
+            r = fp[j]
+    return r
+
+
 @njit(cache=True)
 def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pragma: no cover
                  cap_As, eta_c, p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi,
@@ -239,10 +278,10 @@ def _rint_kernel(power_req, dt, soc0, soc_bp, voc_tab, rdis_tab, rchg_tab,  # pr
         soc = soc0[p]
         soc_out[p, 0] = soc
         for k in range(n_int):
-            voc = np.interp(soc, soc_bp, voc_tab)
+            voc = _interp(soc, soc_bp, voc_tab)
             req = power_req[p, k]
             # only the resistance of the branch taken is needed (discharge or charge)
-            r = np.interp(soc, soc_bp, rdis_tab if req >= 0.0 else rchg_tab)
+            r = _interp(soc, soc_bp, rdis_tab if req >= 0.0 else rchg_tab)
             cur, pw, r, flag = _rint_solve(req, soc, voc, r, r, dt[k], cap_As, eta_c,
                                            p_dis_max, p_chg_max, v_min, v_max, soc_lo, soc_hi)
             if cur >= 0.0:
@@ -288,11 +327,11 @@ def _rint_thermal_kernel(power_req, dt, soc0, temp0, t_bp, soc_bp, voc2, rdis2, 
         n_done[p] = n_int
         for k in range(n_int):
             j, w = _row_weight(t_bp, tc)
-            voc = (1.0 - w) * np.interp(soc, soc_bp, voc2[j]) + w * np.interp(soc, soc_bp,
+            voc = (1.0 - w) * _interp(soc, soc_bp, voc2[j]) + w * _interp(soc, soc_bp,
                                                                                voc2[j + 1])
-            rd = (1.0 - w) * np.interp(soc, soc_bp, rdis2[j]) + w * np.interp(soc, soc_bp,
+            rd = (1.0 - w) * _interp(soc, soc_bp, rdis2[j]) + w * _interp(soc, soc_bp,
                                                                               rdis2[j + 1])
-            rc = (1.0 - w) * np.interp(soc, soc_bp, rchg2[j]) + w * np.interp(soc, soc_bp,
+            rc = (1.0 - w) * _interp(soc, soc_bp, rchg2[j]) + w * _interp(soc, soc_bp,
                                                                               rchg2[j + 1])
             cap_As = (1.0 - w) * cap_As_t[j] + w * cap_As_t[j + 1]
             eta_c = (1.0 - w) * eta_t[j] + w * eta_t[j + 1]
