@@ -772,11 +772,11 @@ def _draw_figures(builders: Sequence[tuple[str, Callable[[], Any]]], folder: Pat
     """Draw and save every figure into ``folder``; per figure the missing key, or None.
 
     matplotlib draws under the GIL, so threads would not help: on two or more CPUs the
-    figures are drawn by forked worker processes (the same bytes; 9 figures of ``evride
-    reproduce`` in 4.0–4.5 s instead of 5.6–5.9 s). Sequential where fork is not the platform's way
-    (macOS, Windows) or from a daemonic process (a dask worker cannot have children), and
-    again in this process if a worker dies: numba's OpenMP threading layer ends a forked
-    child that enters a parallel region (no figure does today).
+    figures are drawn by forked worker processes (the same bytes; the 9 figures of
+    ``evride reproduce`` in 4.0–4.5 s instead of 5.6–5.9 s). Sequential where fork is not
+    the platform's way (macOS, Windows) or from a daemonic process (a dask worker cannot
+    have children), and again in this process if a worker dies: numba's OpenMP threading
+    layer ends a forked child that enters a parallel region (no figure does today).
     """
     import multiprocessing as mp
     import os
