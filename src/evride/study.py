@@ -672,7 +672,8 @@ def _final_runs(cycle: Any, params: Parameters, ride_params: Parameters, best_ge
     for key, (controller, tuned) in _RUNS.items():
         sim = Simulation(ride_params, cycle, controller=controller,
                          genes=best_genes if tuned else None, seed=seed, setup=setup)
-        setup = sim.ride_setup()
+        if setup is None:
+            setup = sim.ride_setup()
         result = sim.run()
         metrics = _floats(result.metrics)
         metrics["km_to_80pct_soh"] = km_to_80pct_soh(params, cycle, result)  # evride.lifetime

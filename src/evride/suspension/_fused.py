@@ -1669,8 +1669,9 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
     S = np.zeros(nblk * NS * W)
     pack(S, plant.x0, fuzzy, kind == LQR, ctrl.c_sky, surfaces, ctrl.inv_vs, ctrl.inv_as,
          ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk)
-    zk = np.zeros(4)
-    zk1 = np.zeros(4)
+    # views: the step's road heights are written where the stages read them (see _codegen)
+    zk = K[248:248 + 4]
+    zk1 = K[266:266 + 4]
     fill_road(K, plant.gr0_m, plant.gc_m, plant.gr1_m, 270)
     n_dead = 0
     cur_seg = seg_index[0] if n_steps > 0 else 0
@@ -1683,9 +1684,6 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         if seg != cur_seg:
             flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
             cur_seg = seg
-        for j in range(4):  # the step's road heights, after the chunk constants (see _codegen)
-            K[248 + j] = zk[j]
-            K[266 + j] = zk1[j]
         za0 = K[248]
         za1 = K[249]
         za2 = K[250]
