@@ -39,6 +39,44 @@ def vector_isa() -> str:
     return "SSE2 (128-bit)"
 
 
+def blas_core() -> str:
+    """The kernel family numpy's OpenBLAS chose for this CPU (``Haswell``, ``SkylakeX``, ...).
+
+    It sets what the DGEMM yardstick means: OpenBLAS's Haswell kernels use 256-bit FMA even on
+    a CPU with AVX-512, so on such a CPU DGEMM runs at half of its 512-bit FMA peak.
+    "unknown" where numpy is not linked to a bundled OpenBLAS.
+    """
+    import ctypes
+    import glob
+    import os
+
+    import numpy as np
+
+    here = os.path.dirname(np.__file__)
+    for path in sorted(glob.glob(os.path.join(here, "..", "numpy.libs", "*openblas*"))):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename",
+                     "openblas_get_corename64_", "openblas_get_corename"):
+            fn = getattr(lib, name, None)
+            if fn is not None:
+                fn.restype = ctypes.c_char_p
+                return f"OpenBLAS {fn().decode()}"
+    return "unknown"
+
+
+def llvm_cpu() -> str:
+    """The CPU LLVM compiles for (numba's target, e.g. ``znver5``, ``rocketlake``)."""
+    try:
+        import llvmlite.binding as llvm
+
+        return str(llvm.get_host_cpu_name())
+    except Exception:  # pragma: no cover - llvmlite always there with numba
+        return "unknown"
+
+
 def dgemm_gflops(n: int = 2048, repeats: int = 5) -> dict[str, float]:
     """The machine's demonstrated double-precision rate: numpy's DGEMM (all BLAS threads).
 

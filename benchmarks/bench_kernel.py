@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 from _flops import flops_per_candidate_step
-from _machine import cpu_model, dgemm_gflops, vector_isa
+from _machine import blas_core, cpu_model, dgemm_gflops, llvm_cpu, vector_isa
 
 ROOT = Path(__file__).resolve().parent
 SEED = 1
@@ -59,7 +59,7 @@ def measure(head_s: float, size: int, repeats: int, kinds: tuple[str, ...]) -> d
     from evride.control.fuzzy import fuzzy_batch
     from evride.params import get_parameter_set
     from evride.suspension import prepare_ride
-    from evride.suspension.ride import _chunk_bounds
+    from evride.suspension.ride import _chunking
 
     d0 = dgemm_gflops(repeats=3)
     params = get_parameter_set("paper")
@@ -75,9 +75,9 @@ def measure(head_s: float, size: int, repeats: int, kinds: tuple[str, ...]) -> d
             np.full(size, params.control.skyhook_damping_Ns_per_m)),
         "passive": lambda: ControllerBatch.passive(size),
     }
-    bounds = _chunk_bounds(size, None)  # the widths the kernel will use
+    bounds, lanes = _chunking(size, None)  # the widths the kernel will use
     chunk = int(bounds[1] - bounds[0])
-    out: dict = {"P": size, "head_s": head_s, "n_steps": n_steps,
+    out: dict = {"P": size, "head_s": head_s, "n_steps": n_steps, "lanes": lanes,
                  "numba_threads": numba.get_num_threads(), "kinds": {}}
     for kind in kinds:
         cpu: list[float] = []
@@ -128,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     kinds = tuple(args.kinds.split(","))
-    info = {"cpu": cpu_model(), "isa": vector_isa(), "logical_cpus": os.cpu_count(),
+    info = {"cpu": cpu_model(), "isa": vector_isa(), "llvm_cpu": llvm_cpu(),
+            "blas": blas_core(), "logical_cpus": os.cpu_count(),
             "load_average_start": list(os.getloadavg())}
     if args.child:
         print(json.dumps(measure(args.head, args.size, args.repeats, kinds)))

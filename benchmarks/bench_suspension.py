@@ -48,7 +48,7 @@ from pathlib import Path
 
 import numpy as np
 from _flops import flops_per_candidate_step  # benchmarks/ is on sys.path when a script runs
-from _machine import cpu_model, dgemm_gflops, vector_isa
+from _machine import blas_core, cpu_model, dgemm_gflops, llvm_cpu, vector_isa
 
 ROOT = Path(__file__).resolve().parent
 RESULTS = ROOT / "results" / "bench_suspension.json"
@@ -60,10 +60,14 @@ WINDOW_STARTS_S = (300.0, 800.0, 1250.0, 1650.0)
 TARGET_EVALS_PER_S = 150.0
 TARGET_SPEEDUP = 20_000.0
 
+# The 4-lane kernel (what a first `evride reproduce` compiles), then the 8-lane one where this
+# CPU runs wide chunks with it (0 s where it does not).
 _COMPILE_SNIPPET = (
     "import time; t0 = time.perf_counter(); "
-    "import evride.suspension as s; t1 = time.perf_counter(); s.compile_kernels(); "
-    "t2 = time.perf_counter(); print(t1 - t0, t2 - t1)"
+    "import evride.suspension as s; from evride.suspension import kernel as k; "
+    "t1 = time.perf_counter(); s.compile_kernels(lanes=4); t2 = time.perf_counter(); "
+    "k.preferred_lanes() == 8 and s.compile_kernels(lanes=8); t3 = time.perf_counter(); "
+    "print(t1 - t0, t2 - t1, t3 - t2)"
 )
 
 
@@ -77,9 +81,10 @@ def compile_times() -> dict[str, float]:
             res = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env,
                                  capture_output=True, text=True, check=True)
             total = time.perf_counter() - t0
-            imp, comp = (float(v) for v in res.stdout.split())
+            imp, comp, wide = (float(v) for v in res.stdout.split())
             out[f"{label}_import_s"] = imp
             out[f"{label}_compile_s"] = comp
+            out[f"{label}_compile_8_lanes_s"] = wide
             out[f"{label}_process_s"] = total
     return out
 
@@ -214,6 +219,8 @@ def main(argv: list[str] | None = None) -> int:
     # The machine's demonstrated double-precision rate, measured again at the end: the kernel's
     # flop rate is quoted as a share of it (absolute evals/s differ between machines).
     results["machine"]["isa"] = vector_isa()
+    results["machine"]["llvm_cpu"] = llvm_cpu()
+    results["machine"]["blas"] = blas_core()
     results["dgemm_start"] = dgemm_gflops()
 
     print("compile times (fresh processes) ...", flush=True)
@@ -294,10 +301,12 @@ def main(argv: list[str] | None = None) -> int:
 
     results["dgemm_end"] = dgemm_gflops()
     dg = 0.5 * (results["dgemm_start"]["median_gflops"] + results["dgemm_end"]["median_gflops"])
-    from evride.suspension.ride import _chunk_bounds
+    from evride.suspension.ride import _chunking
 
     threads = results["machine"]["numba_threads"]
-    chunk = int(_chunk_bounds(64, None)[1])  # the width the kernel uses at P = 64
+    bounds, lanes = _chunking(64, None)
+    chunk = int(bounds[1])  # the width the kernel uses at P = 64
+    results["machine"]["lanes_p64"] = lanes
     nsec = (setup.sos_wk.shape[0], setup.sos_we.shape[0])
     fl = {k: flops_per_candidate_step(k, *nsec, chunk_width=chunk)["total"]
           for k in ("passive", "skyhook", "fuzzy")}
@@ -332,7 +341,8 @@ def print_table(r: dict) -> None:
           f"{r['settings']['repeats']}")
     print(f"{'quantity':<44}{'value':>14}")
     rows = [
-        ("compile cold (fresh cache), s", c["cold_compile_s"]),
+        ("compile cold (fresh cache), 4 lanes, s", c["cold_compile_s"]),
+        ("compile cold, 8 lanes (0: not used here), s", c.get("cold_compile_8_lanes_s", 0.0)),
         ("compile warm (cache hit), s", c["warm_compile_s"]),
         ("import evride.suspension (warm), s", c["warm_import_s"]),
         ("prepare_ride (WLTC), s", r["prepare_ride_s"]),
@@ -357,8 +367,9 @@ def print_table(r: dict) -> None:
     if "flops" in r:
         f = r["flops"]
         d0, d1 = r["dgemm_start"]["median_gflops"], r["dgemm_end"]["median_gflops"]
-        print(f"\n{m.get('isa', '?')}; DGEMM {f['dgemm_gflops']:.1f} GFLOP/s (start {d0:.1f}, "
-              f"end {d1:.1f})")
+        print(f"\n{m.get('isa', '?')}, LLVM {m.get('llvm_cpu', '?')}, {m.get('blas', '?')}; "
+              f"DGEMM {f['dgemm_gflops']:.1f} GFLOP/s (start {d0:.1f}, end {d1:.1f}); "
+              f"kernel lanes at P=64: {m.get('lanes_p64', '?')}")
         print(f"fuzzy P=64 whole cycle: {f['per_candidate_step']['fuzzy']:.0f} flops per "
               f"candidate-step, {f['fuzzy_p64_gflops']:.2f} GFLOP/s = "
               f"{f['fuzzy_p64_pct_of_dgemm']:.1f} % of DGEMM")

@@ -4,14 +4,32 @@ from __future__ import annotations
 
 import ast
 
+import pytest
+
 from evride.suspension import _codegen, _lanes
 
 
 def test_checked_in_kernel_is_what_the_generator_writes() -> None:
-    # A stale _fused.py would run arithmetic that no longer matches the generator (and the
+    # A stale _fused_w*.py would run arithmetic that no longer matches the generator (and the
     # staged reference it reproduces): regenerate with `python -m evride.suspension._codegen`.
-    assert _codegen.TARGET.read_text(encoding="utf-8") == _codegen.generate()
+    assert set(_codegen.TARGETS) == set(_lanes.LANE_WIDTHS)
+    for w, target in _codegen.TARGETS.items():
+        assert target.read_text(encoding="utf-8") == _codegen.generate(w)
     assert _codegen.main(["--check"]) == 0
+
+
+def test_kernels_differ_only_in_their_lane_width() -> None:
+    # Each width's module states its W, and its stages loop over exactly W lanes.
+    import importlib
+
+    for w in _lanes.LANE_WIDTHS:
+        mod = importlib.import_module(f"evride.suspension._fused_w{w}")
+        assert mod.W == w
+        text = _codegen.TARGETS[w].read_text(encoding="utf-8")
+        assert f"for l in range({w}):" in text
+        assert not any(f"for l in range({v}):" in text for v in _lanes.LANE_WIDTHS if v != w)
+    with pytest.raises(ValueError, match="lane width 16"):
+        _codegen.generate(16)
 
 
 def test_sections_match_the_iso_filters() -> None:

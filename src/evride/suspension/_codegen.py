@@ -1,4 +1,5 @@
-"""Generator of the fused ride kernel :mod:`._fused` (run ``python -m evride.suspension._codegen``).
+"""Generator of the fused ride kernels :mod:`._fused_w4` and :mod:`._fused_w8` (run
+``python -m evride.suspension._codegen``).
 
 Why generated code. LLVM vectorises only innermost loops, and only when the body is straight
 code: a loop over the lanes of a block whose body still loops over matrix rows, filter
@@ -62,8 +63,11 @@ from .layout import (
     SYM_VEL,
 )
 
-W = L.W
-TARGET = Path(__file__).with_name("_fused.py")
+#: Lanes per block of the kernel being generated: every snippet writes its row offsets as
+#: literal multiples of W, so :func:`generate` sets it for the width it writes.
+W = L.LANE_WIDTHS[0]
+#: The generated module of each lane width.
+TARGETS = {w: Path(__file__).with_name(f"_fused_w{w}.py") for w in L.LANE_WIDTHS}
 TEMPLATE = Path(__file__).with_name("_fused_template.txt")
 
 
@@ -526,8 +530,19 @@ def _stages() -> list[tuple[str, str, list[str], bool]]:
     ]
 
 
-def generate() -> str:
-    """The source text of :mod:`._fused`."""
+def generate(w: int = 4) -> str:
+    """The source text of the kernel of ``w`` lanes per block (:mod:`._fused_w4`, ``_w8``)."""
+    if w not in L.LANE_WIDTHS:
+        raise ValueError(f"lane width {w!r}: the kernel is generated for {L.LANE_WIDTHS}")
+    global W
+    previous, W = W, w
+    try:
+        return _generate()
+    finally:
+        W = previous
+
+
+def _generate() -> str:
     template = TEMPLATE.read_text(encoding="utf-8")
     head, run = template.split("# @@STAGES@@\n")
     lines = [head.replace("@W@", str(W)).rstrip("\n")]
@@ -542,14 +557,17 @@ def generate() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Write :mod:`._fused` (``--check``: exit 1 if the checked-in file is stale)."""
+    """Write the kernels of every lane width (``--check``: exit 1 if a checked-in one is stale)."""
     argv = sys.argv[1:] if argv is None else argv
-    text = generate()
-    if "--check" in argv:
-        current = TARGET.read_text(encoding="utf-8") if TARGET.exists() else ""
-        return 0 if current == text else 1
-    TARGET.write_text(text, encoding="utf-8")
-    return 0
+    stale = 0
+    for w, target in TARGETS.items():
+        text = generate(w)
+        if "--check" in argv:
+            current = target.read_text(encoding="utf-8") if target.exists() else ""
+            stale |= current != text
+        else:
+            target.write_text(text, encoding="utf-8")
+    return int(stale)
 
 
 if __name__ == "__main__":

@@ -6,14 +6,16 @@ the ride metrics (design.md §5): nothing of the length of the cycle is stored p
 the mean actuator electric power of each cycle interval.
 
 Layout. Candidates are split into chunks; :func:`ride_kernel` runs each chunk's compiled,
-``nogil`` :func:`._fused.run_chunk` on a pool of ``numba.get_num_threads()`` Python threads.
-Not ``parallel=True``/``prange``: the parfor machinery compiled the whole time loop a second
-time as a gufunc and took about half of the cold compile (35 → 17 s of CPU measured on the
-2-core Xeon, benchmarks/README.md), for the same run time. Inside a chunk the time loop is
-outer; the candidates are advanced in blocks of :data:`._lanes.W` lanes (the last block padded
-with copies of the chunk's last candidate), and each stage of a step is one loop over the lanes
-of a block whose body is straight code, every matrix entry, filter section and corner written
-out by the generator :mod:`._codegen` (LLVM vectorises only such loops). Everything a lane
+``nogil`` ``run_chunk`` (of :mod:`._fused_w4` or :mod:`._fused_w8`) on a pool of
+``numba.get_num_threads()`` Python threads. Not ``parallel=True``/``prange``: the parfor
+machinery compiled the whole time loop a second time as a gufunc and took about half of the
+cold compile (35 → 17 s of CPU measured on the 2-core Xeon, benchmarks/README.md), for the
+same run time. Inside a chunk the time loop is outer; the candidates are advanced in blocks
+of W = 4 or 8 lanes (:func:`lanes_for`; the last block padded with copies of the chunk's last
+candidate), and each stage of a step is one loop over the lanes of a block whose body is
+straight code, every matrix entry, filter section and corner written out by the generator
+:mod:`._codegen` (LLVM vectorises only such loops). The two widths are two generated modules
+with the same arithmetic per lane, so they give the same numbers bit for bit. Everything a lane
 carries or hands from one stage to the next is a row of one work array per chunk (rows a literal
 multiple of the block width apart, so no run-time alias check is needed), :mod:`._lanes`. The
 rare work (dense update of airborne candidates, divergence bookkeeping, recording) is scalar,
@@ -75,14 +77,32 @@ A change to ``surface_lookup``'s arithmetic must be made there too.
 
 from __future__ import annotations
 
+import functools
+import os
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
-from ._fused import run_chunk as _run_chunk
-from ._lanes import DIVERGED_ACCEL_M_S2, DIVERGED_TRAVEL_M, DIVERGED_TYRE_FACTOR, SIGNAL_NAMES
+from ..errors import ParameterError
+from . import _fused_w4, _fused_w8
+from ._lanes import (
+    DIVERGED_ACCEL_M_S2,
+    DIVERGED_TRAVEL_M,
+    DIVERGED_TYRE_FACTOR,
+    LANE_WIDTHS,
+    SIGNAL_NAMES,
+)
+
+#: The compiled chunk function of each lane width (numba compiles one on its first call).
+RUN_CHUNK = {_fused_w4.W: _fused_w4.run_chunk, _fused_w8.W: _fused_w8.run_chunk}
+#: Environment variable that fixes the lane width ("4" or "8"; unset or "auto": by the CPU).
+LANES_ENV = "EVRIDE_KERNEL_LANES"
+#: Narrowest chunk that the 8-lane kernel runs: below it, blocks of 8 leave one thread's
+#: chunk wider than the other's (a GA generation of 40 on 2 threads: 24 + 16 instead of
+#: 20 + 20), which costs more than the wider vectors save (benchmarks/README.md).
+WIDE_MIN_CHUNK = 32
 
 __all__ = [
     "DIVERGED_ACCEL_M_S2",
@@ -150,6 +170,7 @@ class KernelRun(NamedTuple):
     sos_k: np.ndarray      # float64 (n_sections, 6): Wk second-order sections
     sos_e: np.ndarray      # float64 (n_sections, 6): We
     chunk_bounds: np.ndarray  # int64 (n_chunks + 1,)
+    lanes: int             # lanes per block: which generated kernel runs (LANE_WIDTHS)
     rec_stride: int        # record candidate 0 every rec_stride steps (0: none)
 
 
@@ -187,6 +208,9 @@ def ride_kernel(road: KernelRoad, plant: KernelPlant, ctrl: KernelController, ac
         Written: recorded signals of candidate 0, accumulators (``ACC_*`` columns), mean
         electric actuator power per cycle interval, divergence flag and step.
     """
+    if run.lanes not in RUN_CHUNK:
+        raise ParameterError(f"lanes={run.lanes!r}: the kernel is generated for {LANE_WIDTHS}")
+    _run_chunk = RUN_CHUNK[run.lanes]
     n_chunks = run.chunk_bounds.shape[0] - 1
     threads = min(n_chunks, max(1, nb.get_num_threads()))
     if threads <= 1:
@@ -199,3 +223,43 @@ def ride_kernel(road: KernelRoad, plant: KernelPlant, ctrl: KernelController, ac
         for f in [pool.submit(_run_chunk, ch, road, plant, ctrl, act, run, out)
                   for ch in range(n_chunks)]:
             f.result()
+
+
+@functools.cache
+def _wide_vectors() -> bool:
+    """Whether this CPU runs 512-bit vectors at full width: AMD Zen 4 and later with AVX-512.
+
+    Measured (benchmarks/README.md): on a Zen 5 EPYC the 8-lane kernel (one zmm vector per
+    lane loop) takes a fuzzy candidate-step 10 % faster than the 4-lane one; on a Rocket Lake
+    Xeon, whose LLVM tuning prefers 256-bit vectors, it was 2 % slower. Other CPUs keep 4.
+    """
+    import llvmlite.binding as llvm  # type: ignore[import-untyped]
+
+    try:
+        name = llvm.get_host_cpu_name()
+        features = llvm.get_host_cpu_features()
+    except Exception:  # pragma: no cover - llvmlite could not read the host
+        return False
+    return name.startswith("znver") and name not in ("znver1", "znver2", "znver3") and bool(
+        features.get("avx512f", False))
+
+
+def preferred_lanes() -> int:
+    """Lanes per block for wide chunks: ``$EVRIDE_KERNEL_LANES`` (4 or 8), else by the CPU.
+
+    Both widths give the same numbers bit for bit (each lane's arithmetic is the same);
+    only the speed differs.
+    """
+    value = os.environ.get(LANES_ENV, "auto").strip().lower()
+    if value in ("", "auto"):
+        return 8 if _wide_vectors() else 4
+    if value not in {str(w) for w in LANE_WIDTHS}:
+        raise ParameterError(
+            f"{LANES_ENV}={value!r}: allowed are auto, " + ", ".join(map(str, LANE_WIDTHS)))
+    return int(value)
+
+
+def lanes_for(chunk_width: int) -> int:
+    """The lane width of the kernel that runs chunks of ``chunk_width`` candidates."""
+    wide = preferred_lanes()
+    return wide if chunk_width >= WIDE_MIN_CHUNK else LANE_WIDTHS[0]

@@ -39,7 +39,6 @@ from ..cycles import DriveCycle
 from ..errors import ParameterError
 from ..params import Parameters
 from . import kernel as _kernel
-from ._lanes import W
 from .discretize import KernelMatrices, discretize, kernel_matrices, kernel_transform
 from .fullcar import FullCarModel
 from .kernel import (
@@ -435,24 +434,37 @@ def _check_wheel_inputs(wi: Any, dt: float, cycle: DriveCycle
 # ------------------------------------------------------------------------------- evaluation
 
 
-def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
+def _chunking(n: int, chunk_size: int | None, lanes: int | None = None
+              ) -> tuple[np.ndarray, int]:
+    """Chunk bounds of ``n`` candidates and the lane width of the kernel that runs them
+    (``lanes``, or :func:`.kernel.lanes_for` the chunk width)."""
+    if lanes is not None and lanes not in _kernel.LANE_WIDTHS:
+        raise ParameterError(
+            f"lanes={lanes!r}: allowed are {', '.join(map(str, _kernel.LANE_WIDTHS))}")
     if chunk_size is None:
         threads = max(1, numba.get_num_threads())
         # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
-        # then stay in L1/L2), rounded up to whole blocks of the fused kernel (_lanes.W lanes).
+        # then stay in L1/L2), rounded up to whole blocks of the kernel's lanes.
         size = min(128, -(-n // threads))
-        size = max(1, W * -(-size // W)) if size > W else size
+        w = _kernel.lanes_for(size) if lanes is None else lanes
+        size = max(1, w * -(-size // w)) if size > w else size
     else:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
             chunk_size < 1
         ):
             raise ParameterError(f"chunk_size={chunk_size!r} must be an integer >= 1")
         size = int(chunk_size)
-    return np.ascontiguousarray(np.append(np.arange(0, n, size), n).astype(np.int64))
+        w = _kernel.lanes_for(size) if lanes is None else lanes
+    return np.ascontiguousarray(np.append(np.arange(0, n, size), n).astype(np.int64)), w
 
 
-def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: int | None
-         ) -> tuple[RideMetrics, np.ndarray]:
+def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
+    """The chunk bounds of :func:`_chunking`."""
+    return _chunking(n, chunk_size)[0]
+
+
+def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: int | None,
+         lanes: int | None = None) -> tuple[RideMetrics, np.ndarray]:
     if not isinstance(setup, RideSetup):
         raise ParameterError(f"expected a RideSetup (from prepare_ride), got {type(setup)}")
     if not isinstance(batch, ControllerBatch):
@@ -519,45 +531,44 @@ def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: 
     ctrl = KernelController(
         kind=kind, c_sky=c_sky, surfaces=np.ascontiguousarray(surfaces, dtype=np.float64),
         inv_vs=inv_vs, inv_as=inv_as, f_max=f_max, lqr_k=lqr_k, lqr_kr=lqr_kr, pair=pair, hp=hp)
-    _announce_compile()
-    ride_kernel(*_kernel_args(setup, plant, ctrl, _chunk_bounds(P, chunk_size), rec_stride),
-                out)
+    bounds, lanes = _chunking(P, chunk_size, lanes)
+    _announce_compile(lanes)
+    ride_kernel(*_kernel_args(setup, plant, ctrl, bounds, rec_stride, lanes), out)
     if n_rec and div[0]:
         # Candidate 0 is the recorded one: nothing after its divergence is a state of the car.
         rec[np.arange(n_rec) * rec_stride >= div_step[0]] = np.nan
     return _metrics(setup, acc, pint, div.astype(bool), div_step), rec
 
 
-#: Whether this process has already decided on the compile notice (once per process).
-_COMPILE_NOTICE_DONE = False
+#: The lane widths whose compile notice this process has already decided on.
+_COMPILE_NOTICE_DONE: set[int] = set()
 COMPILE_NOTICE = "compiling the ride kernel (first run only) …"
 
 
-def _kernel_cached() -> bool:
-    """Whether numba's on-disk cache holds the ride kernel for this source (a warm start).
+def _kernel_cached(lanes: int = 4) -> bool:
+    """Whether numba's on-disk cache holds the ride kernel of ``lanes`` lanes (a warm start).
 
-    Reads the cache index of :func:`.kernel._run_chunk` (numba's own, stamped with the
-    source's modification time; empty when missing or stale). Private numba API: when it
-    cannot be read the answer is "cached", so the worst case is a missing notice.
+    Reads the cache index of its ``run_chunk`` (numba's own, stamped with the source's
+    modification time; empty when missing or stale). Private numba API: when it cannot be
+    read the answer is "cached", so the worst case is a missing notice.
     """
     try:
-        return bool(_kernel._run_chunk._cache._cache_file._load_index())
+        return bool(_kernel.RUN_CHUNK[lanes]._cache._cache_file._load_index())
     except Exception:  # pragma: no cover - numba internals changed
         return True
 
 
-def _announce_compile() -> None:
-    """Print :data:`COMPILE_NOTICE` on stderr before a cold compile, once per process.
+def _announce_compile(lanes: int = 4) -> None:
+    """Print :data:`COMPILE_NOTICE` on stderr before a cold compile, once per process and width.
 
     A cold compile takes tens of seconds (benchmarks/README.md); without a word a first-time
     user cannot tell it from a hang. Only on a terminal: logs, pipes and captured test
     output stay as they were.
     """
-    global _COMPILE_NOTICE_DONE
-    if _COMPILE_NOTICE_DONE:
+    if lanes in _COMPILE_NOTICE_DONE:
         return
-    _COMPILE_NOTICE_DONE = True
-    if _kernel._run_chunk.overloads or _kernel_cached():
+    _COMPILE_NOTICE_DONE.add(lanes)
+    if _kernel.RUN_CHUNK[lanes].overloads or _kernel_cached(lanes):
         return
     stream = sys.stderr
     if stream is not None and getattr(stream, "isatty", lambda: False)():
@@ -565,7 +576,7 @@ def _announce_compile() -> None:
 
 
 def _kernel_args(setup: RideSetup, plant: _PlantArrays, ctrl: KernelController,
-                 chunk_bounds: np.ndarray, rec_stride: int
+                 chunk_bounds: np.ndarray, rec_stride: int, lanes: int
                  ) -> tuple[KernelRoad, KernelPlant, KernelController, np.ndarray, KernelRun]:
     """The kernel's inputs (every argument of :func:`.kernel.ride_kernel` but ``out``)."""
     mats = plant.matrices
@@ -581,7 +592,7 @@ def _kernel_args(setup: RideSetup, plant: _PlantArrays, ctrl: KernelController,
         dt=float(setup.dt_s),
         extrapolate=bool(setup.params.simulation.command_midstep_extrapolation),
         sos_k=setup.sos_wk, sos_e=setup.sos_we, chunk_bounds=chunk_bounds,
-        rec_stride=int(max(rec_stride, 0)))
+        rec_stride=int(max(rec_stride, 0)), lanes=int(lanes))
     return road, kplant, ctrl, _actuator_array(setup), run
 
 
@@ -747,14 +758,24 @@ def controller_from_name(name: str, params: Parameters, size: int = 1) -> Contro
     return make(name, params, size=size)
 
 
-def compile_kernels() -> float:
+def compile_kernels(lanes: int | None = None) -> float:
     """Compile (or load from numba's cache) the ride kernel on tiny inputs.
+
+    Parameters
+    ----------
+    lanes : int, optional
+        The kernel of this lane width (4 or 8); by default every width this machine runs:
+        4, and 8 where the CPU prefers it for wide chunks (:func:`.kernel.preferred_lanes`).
 
     Returns
     -------
     float
         Seconds spent, i.e. the compile time on a cold cache and the load time on a warm one.
     """
+    if lanes is not None and lanes not in _kernel.LANE_WIDTHS:
+        raise ParameterError(
+            f"lanes={lanes!r}: allowed are {', '.join(map(str, _kernel.LANE_WIDTHS))}")
+    widths = sorted({4, _kernel.preferred_lanes()}) if lanes is None else [int(lanes)]
     started = time.perf_counter()
     params = Parameters()
     dt = params.simulation.dt_s
@@ -763,7 +784,8 @@ def compile_kernels() -> float:
     cycle = DriveCycle(np.array([0.0, 1.0]), np.array([5.0, 5.0]), name="compile")
     wi = _TinyInputs(t, np.full(n, 5.0), np.zeros((n, 4)))
     setup = prepare_ride(cycle, params, wheel_inputs=wi)
-    run_ride_single(setup, ControllerBatch.skyhook(1000.0), output_dt_s=dt)
+    for w in widths:
+        _run(setup, ControllerBatch.skyhook(1000.0), 1, None, lanes=w)
     return time.perf_counter() - started
 
 

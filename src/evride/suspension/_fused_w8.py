@@ -2,7 +2,7 @@
 
 Regenerate with ``python -m evride.suspension._codegen`` after changing the generator, its
 template ``_fused_template.txt`` or the lane layout (:mod:`._lanes`); tests/unit/test_codegen.py
-checks that this file is current. One chunk of candidates, in blocks of 4 lanes; each stage
+checks that this file is current. One chunk of candidates, in blocks of 8 lanes; each stage
 of a step is one function whose loop over the lanes of a block has a straight-line body, which
 LLVM vectorises. The step is described in the notes of :mod:`.kernel`.
 """
@@ -24,7 +24,6 @@ from ._lanes import (
     S_MASK,
     SOS_E,
     SOS_K,
-    W,
     copy_acc,
     dense_commit,
     dense_update,
@@ -44,7 +43,10 @@ from .layout import (
     A_PLIM,
 )
 
-__all__ = ["run_chunk"]
+__all__ = ["W", "run_chunk"]
+
+#: Lanes per block of this kernel.
+W = 8
 
 _JIT: dict[str, Any] = {**JIT, "error_model": "numpy"}
 
@@ -86,27 +88,27 @@ def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
-            x1 = S[o + np.uint64(4)]
-            x2 = S[o + np.uint64(8)]
-            x3 = S[o + np.uint64(12)]
-            x4 = S[o + np.uint64(16)]
-            x5 = S[o + np.uint64(20)]
-            x6 = S[o + np.uint64(24)]
-            x7 = S[o + np.uint64(28)]
-            x8 = S[o + np.uint64(32)]
-            x9 = S[o + np.uint64(36)]
-            x10 = S[o + np.uint64(40)]
-            x11 = S[o + np.uint64(44)]
-            x12 = S[o + np.uint64(48)]
-            x13 = S[o + np.uint64(52)]
-            f0 = S[o + np.uint64(56)]
-            f1 = S[o + np.uint64(60)]
-            f2 = S[o + np.uint64(64)]
-            f3 = S[o + np.uint64(68)]
+            x1 = S[o + np.uint64(8)]
+            x2 = S[o + np.uint64(16)]
+            x3 = S[o + np.uint64(24)]
+            x4 = S[o + np.uint64(32)]
+            x5 = S[o + np.uint64(40)]
+            x6 = S[o + np.uint64(48)]
+            x7 = S[o + np.uint64(56)]
+            x8 = S[o + np.uint64(64)]
+            x9 = S[o + np.uint64(72)]
+            x10 = S[o + np.uint64(80)]
+            x11 = S[o + np.uint64(88)]
+            x12 = S[o + np.uint64(96)]
+            x13 = S[o + np.uint64(104)]
+            f0 = S[o + np.uint64(112)]
+            f1 = S[o + np.uint64(120)]
+            f2 = S[o + np.uint64(128)]
+            f3 = S[o + np.uint64(136)]
             zb0 = x0 + (cx0 * x1 + cy0 * x8)
             vb0 = x4 + (cx0 * x5 + cy0 * x11)
             zw0 = x2 + 1.0 * x9
@@ -151,34 +153,34 @@ def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             trv = max(max(abs(tr0), abs(tr1)), max(abs(tr2), abs(tr3)))
             acm = max(max(abs(dd0), abs(dd1)), max(abs(dd2), abs(dd3)))
             good = ((trv <= DIVERGED_TRAVEL_M) & (acm <= DIVERGED_ACCEL_M_S2) & (-ext0 <= tt0) & (-ext1 <= tt1) & (-ext2 <= tt2) & (-ext3 <= tt3))
-            al = S[o + np.uint64(124)]
-            S[o + np.uint64(404)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
+            al = S[o + np.uint64(248)]
+            S[o + np.uint64(808)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
             n_bad += 0 if good else 1
-            S[o + np.uint64(124)] = al if good else 0.0
-            S[o + np.uint64(296)] = tr0
-            S[o + np.uint64(300)] = tr1
-            S[o + np.uint64(304)] = tr2
-            S[o + np.uint64(308)] = tr3
-            S[o + np.uint64(312)] = rv0
-            S[o + np.uint64(316)] = rv1
-            S[o + np.uint64(320)] = rv2
-            S[o + np.uint64(324)] = rv3
-            S[o + np.uint64(328)] = vb0
-            S[o + np.uint64(332)] = vb1
-            S[o + np.uint64(336)] = vb2
-            S[o + np.uint64(340)] = vb3
-            S[o + np.uint64(344)] = ext0
-            S[o + np.uint64(348)] = ext1
-            S[o + np.uint64(352)] = ext2
-            S[o + np.uint64(356)] = ext3
-            S[o + np.uint64(360)] = ab0
-            S[o + np.uint64(364)] = ab1
-            S[o + np.uint64(368)] = ab2
-            S[o + np.uint64(384)] = dd0
-            S[o + np.uint64(388)] = dd1
-            S[o + np.uint64(392)] = dd2
-            S[o + np.uint64(396)] = dd3
-            S[o + np.uint64(400)] = float(m)
+            S[o + np.uint64(248)] = al if good else 0.0
+            S[o + np.uint64(592)] = tr0
+            S[o + np.uint64(600)] = tr1
+            S[o + np.uint64(608)] = tr2
+            S[o + np.uint64(616)] = tr3
+            S[o + np.uint64(624)] = rv0
+            S[o + np.uint64(632)] = rv1
+            S[o + np.uint64(640)] = rv2
+            S[o + np.uint64(648)] = rv3
+            S[o + np.uint64(656)] = vb0
+            S[o + np.uint64(664)] = vb1
+            S[o + np.uint64(672)] = vb2
+            S[o + np.uint64(680)] = vb3
+            S[o + np.uint64(688)] = ext0
+            S[o + np.uint64(696)] = ext1
+            S[o + np.uint64(704)] = ext2
+            S[o + np.uint64(712)] = ext3
+            S[o + np.uint64(720)] = ab0
+            S[o + np.uint64(728)] = ab1
+            S[o + np.uint64(736)] = ab2
+            S[o + np.uint64(768)] = dd0
+            S[o + np.uint64(776)] = dd1
+            S[o + np.uint64(784)] = dd2
+            S[o + np.uint64(792)] = dd3
+            S[o + np.uint64(800)] = float(m)
     return n_air, n_bad
 
 
@@ -219,27 +221,27 @@ def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
-            x1 = S[o + np.uint64(4)]
-            x2 = S[o + np.uint64(8)]
-            x3 = S[o + np.uint64(12)]
-            x4 = S[o + np.uint64(16)]
-            x5 = S[o + np.uint64(20)]
-            x6 = S[o + np.uint64(24)]
-            x7 = S[o + np.uint64(28)]
-            x8 = S[o + np.uint64(32)]
-            x9 = S[o + np.uint64(36)]
-            x10 = S[o + np.uint64(40)]
-            x11 = S[o + np.uint64(44)]
-            x12 = S[o + np.uint64(48)]
-            x13 = S[o + np.uint64(52)]
-            f0 = S[o + np.uint64(56)]
-            f1 = S[o + np.uint64(60)]
-            f2 = S[o + np.uint64(64)]
-            f3 = S[o + np.uint64(68)]
+            x1 = S[o + np.uint64(8)]
+            x2 = S[o + np.uint64(16)]
+            x3 = S[o + np.uint64(24)]
+            x4 = S[o + np.uint64(32)]
+            x5 = S[o + np.uint64(40)]
+            x6 = S[o + np.uint64(48)]
+            x7 = S[o + np.uint64(56)]
+            x8 = S[o + np.uint64(64)]
+            x9 = S[o + np.uint64(72)]
+            x10 = S[o + np.uint64(80)]
+            x11 = S[o + np.uint64(88)]
+            x12 = S[o + np.uint64(96)]
+            x13 = S[o + np.uint64(104)]
+            f0 = S[o + np.uint64(112)]
+            f1 = S[o + np.uint64(120)]
+            f2 = S[o + np.uint64(128)]
+            f3 = S[o + np.uint64(136)]
             zb0 = x0 + (cx0 * x1 + cy0 * x8)
             vb0 = x4 + (cx0 * x5 + cy0 * x11)
             zw0 = x2 + 1.0 * x9
@@ -284,39 +286,39 @@ def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             trv = max(max(abs(tr0), abs(tr1)), max(abs(tr2), abs(tr3)))
             acm = max(max(abs(dd0), abs(dd1)), max(abs(dd2), abs(dd3)))
             good = ((trv <= DIVERGED_TRAVEL_M) & (acm <= DIVERGED_ACCEL_M_S2) & (-ext0 <= tt0) & (-ext1 <= tt1) & (-ext2 <= tt2) & (-ext3 <= tt3))
-            al = S[o + np.uint64(124)]
-            S[o + np.uint64(404)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
+            al = S[o + np.uint64(248)]
+            S[o + np.uint64(808)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
             n_bad += 0 if good else 1
-            S[o + np.uint64(124)] = al if good else 0.0
-            S[o + np.uint64(296)] = tr0
-            S[o + np.uint64(300)] = tr1
-            S[o + np.uint64(304)] = tr2
-            S[o + np.uint64(308)] = tr3
-            S[o + np.uint64(312)] = rv0
-            S[o + np.uint64(316)] = rv1
-            S[o + np.uint64(320)] = rv2
-            S[o + np.uint64(324)] = rv3
-            S[o + np.uint64(328)] = vb0
-            S[o + np.uint64(332)] = vb1
-            S[o + np.uint64(336)] = vb2
-            S[o + np.uint64(340)] = vb3
-            S[o + np.uint64(344)] = ext0
-            S[o + np.uint64(348)] = ext1
-            S[o + np.uint64(352)] = ext2
-            S[o + np.uint64(356)] = ext3
-            S[o + np.uint64(360)] = ab0
-            S[o + np.uint64(364)] = ab1
-            S[o + np.uint64(368)] = ab2
-            S[o + np.uint64(384)] = dd0
-            S[o + np.uint64(388)] = dd1
-            S[o + np.uint64(392)] = dd2
-            S[o + np.uint64(396)] = dd3
-            S[o + np.uint64(400)] = float(m)
-            csk = S[o + np.uint64(752)]
-            S[o + np.uint64(424)] = -csk * vb0
-            S[o + np.uint64(428)] = -csk * vb1
-            S[o + np.uint64(432)] = -csk * vb2
-            S[o + np.uint64(436)] = -csk * vb3
+            S[o + np.uint64(248)] = al if good else 0.0
+            S[o + np.uint64(592)] = tr0
+            S[o + np.uint64(600)] = tr1
+            S[o + np.uint64(608)] = tr2
+            S[o + np.uint64(616)] = tr3
+            S[o + np.uint64(624)] = rv0
+            S[o + np.uint64(632)] = rv1
+            S[o + np.uint64(640)] = rv2
+            S[o + np.uint64(648)] = rv3
+            S[o + np.uint64(656)] = vb0
+            S[o + np.uint64(664)] = vb1
+            S[o + np.uint64(672)] = vb2
+            S[o + np.uint64(680)] = vb3
+            S[o + np.uint64(688)] = ext0
+            S[o + np.uint64(696)] = ext1
+            S[o + np.uint64(704)] = ext2
+            S[o + np.uint64(712)] = ext3
+            S[o + np.uint64(720)] = ab0
+            S[o + np.uint64(728)] = ab1
+            S[o + np.uint64(736)] = ab2
+            S[o + np.uint64(768)] = dd0
+            S[o + np.uint64(776)] = dd1
+            S[o + np.uint64(784)] = dd2
+            S[o + np.uint64(792)] = dd3
+            S[o + np.uint64(800)] = float(m)
+            csk = S[o + np.uint64(1504)]
+            S[o + np.uint64(848)] = -csk * vb0
+            S[o + np.uint64(856)] = -csk * vb1
+            S[o + np.uint64(864)] = -csk * vb2
+            S[o + np.uint64(872)] = -csk * vb3
     return n_air, n_bad
 
 
@@ -357,27 +359,27 @@ def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
-            x1 = S[o + np.uint64(4)]
-            x2 = S[o + np.uint64(8)]
-            x3 = S[o + np.uint64(12)]
-            x4 = S[o + np.uint64(16)]
-            x5 = S[o + np.uint64(20)]
-            x6 = S[o + np.uint64(24)]
-            x7 = S[o + np.uint64(28)]
-            x8 = S[o + np.uint64(32)]
-            x9 = S[o + np.uint64(36)]
-            x10 = S[o + np.uint64(40)]
-            x11 = S[o + np.uint64(44)]
-            x12 = S[o + np.uint64(48)]
-            x13 = S[o + np.uint64(52)]
-            f0 = S[o + np.uint64(56)]
-            f1 = S[o + np.uint64(60)]
-            f2 = S[o + np.uint64(64)]
-            f3 = S[o + np.uint64(68)]
+            x1 = S[o + np.uint64(8)]
+            x2 = S[o + np.uint64(16)]
+            x3 = S[o + np.uint64(24)]
+            x4 = S[o + np.uint64(32)]
+            x5 = S[o + np.uint64(40)]
+            x6 = S[o + np.uint64(48)]
+            x7 = S[o + np.uint64(56)]
+            x8 = S[o + np.uint64(64)]
+            x9 = S[o + np.uint64(72)]
+            x10 = S[o + np.uint64(80)]
+            x11 = S[o + np.uint64(88)]
+            x12 = S[o + np.uint64(96)]
+            x13 = S[o + np.uint64(104)]
+            f0 = S[o + np.uint64(112)]
+            f1 = S[o + np.uint64(120)]
+            f2 = S[o + np.uint64(128)]
+            f3 = S[o + np.uint64(136)]
             zb0 = x0 + (cx0 * x1 + cy0 * x8)
             vb0 = x4 + (cx0 * x5 + cy0 * x11)
             zw0 = x2 + 1.0 * x9
@@ -422,114 +424,114 @@ def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             trv = max(max(abs(tr0), abs(tr1)), max(abs(tr2), abs(tr3)))
             acm = max(max(abs(dd0), abs(dd1)), max(abs(dd2), abs(dd3)))
             good = ((trv <= DIVERGED_TRAVEL_M) & (acm <= DIVERGED_ACCEL_M_S2) & (-ext0 <= tt0) & (-ext1 <= tt1) & (-ext2 <= tt2) & (-ext3 <= tt3))
-            al = S[o + np.uint64(124)]
-            S[o + np.uint64(404)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
+            al = S[o + np.uint64(248)]
+            S[o + np.uint64(808)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
             n_bad += 0 if good else 1
-            S[o + np.uint64(124)] = al if good else 0.0
-            S[o + np.uint64(296)] = tr0
-            S[o + np.uint64(300)] = tr1
-            S[o + np.uint64(304)] = tr2
-            S[o + np.uint64(308)] = tr3
-            S[o + np.uint64(312)] = rv0
-            S[o + np.uint64(316)] = rv1
-            S[o + np.uint64(320)] = rv2
-            S[o + np.uint64(324)] = rv3
-            S[o + np.uint64(328)] = vb0
-            S[o + np.uint64(332)] = vb1
-            S[o + np.uint64(336)] = vb2
-            S[o + np.uint64(340)] = vb3
-            S[o + np.uint64(344)] = ext0
-            S[o + np.uint64(348)] = ext1
-            S[o + np.uint64(352)] = ext2
-            S[o + np.uint64(356)] = ext3
-            S[o + np.uint64(360)] = ab0
-            S[o + np.uint64(364)] = ab1
-            S[o + np.uint64(368)] = ab2
-            S[o + np.uint64(384)] = dd0
-            S[o + np.uint64(388)] = dd1
-            S[o + np.uint64(392)] = dd2
-            S[o + np.uint64(396)] = dd3
-            S[o + np.uint64(400)] = float(m)
-            ui = (S[o + np.uint64(1200)] * zr0 + S[o + np.uint64(1204)] * zr1) + (S[o + np.uint64(1208)] * zr2 + S[o + np.uint64(1212)] * zr3)
-            ui -= S[o + np.uint64(912)] * x0
-            ui -= S[o + np.uint64(916)] * x1
-            ui -= S[o + np.uint64(920)] * x2
-            ui -= S[o + np.uint64(924)] * x3
-            ui -= S[o + np.uint64(928)] * x4
-            ui -= S[o + np.uint64(932)] * x5
-            ui -= S[o + np.uint64(936)] * x6
-            ui -= S[o + np.uint64(940)] * x7
-            ui -= S[o + np.uint64(944)] * x8
-            ui -= S[o + np.uint64(948)] * x9
-            ui -= S[o + np.uint64(952)] * x10
-            ui -= S[o + np.uint64(956)] * x11
-            ui -= S[o + np.uint64(960)] * x12
-            ui -= S[o + np.uint64(964)] * x13
-            ui -= S[o + np.uint64(968)] * f0
-            ui -= S[o + np.uint64(972)] * f1
-            ui -= S[o + np.uint64(976)] * f2
-            ui -= S[o + np.uint64(980)] * f3
-            S[o + np.uint64(424)] = ui
-            ui = (S[o + np.uint64(1216)] * zr0 + S[o + np.uint64(1220)] * zr1) + (S[o + np.uint64(1224)] * zr2 + S[o + np.uint64(1228)] * zr3)
-            ui -= S[o + np.uint64(984)] * x0
-            ui -= S[o + np.uint64(988)] * x1
-            ui -= S[o + np.uint64(992)] * x2
-            ui -= S[o + np.uint64(996)] * x3
-            ui -= S[o + np.uint64(1000)] * x4
-            ui -= S[o + np.uint64(1004)] * x5
-            ui -= S[o + np.uint64(1008)] * x6
-            ui -= S[o + np.uint64(1012)] * x7
-            ui -= S[o + np.uint64(1016)] * x8
-            ui -= S[o + np.uint64(1020)] * x9
-            ui -= S[o + np.uint64(1024)] * x10
-            ui -= S[o + np.uint64(1028)] * x11
-            ui -= S[o + np.uint64(1032)] * x12
-            ui -= S[o + np.uint64(1036)] * x13
-            ui -= S[o + np.uint64(1040)] * f0
-            ui -= S[o + np.uint64(1044)] * f1
-            ui -= S[o + np.uint64(1048)] * f2
-            ui -= S[o + np.uint64(1052)] * f3
-            S[o + np.uint64(428)] = ui
-            ui = (S[o + np.uint64(1232)] * zr0 + S[o + np.uint64(1236)] * zr1) + (S[o + np.uint64(1240)] * zr2 + S[o + np.uint64(1244)] * zr3)
-            ui -= S[o + np.uint64(1056)] * x0
-            ui -= S[o + np.uint64(1060)] * x1
-            ui -= S[o + np.uint64(1064)] * x2
-            ui -= S[o + np.uint64(1068)] * x3
-            ui -= S[o + np.uint64(1072)] * x4
-            ui -= S[o + np.uint64(1076)] * x5
-            ui -= S[o + np.uint64(1080)] * x6
-            ui -= S[o + np.uint64(1084)] * x7
-            ui -= S[o + np.uint64(1088)] * x8
-            ui -= S[o + np.uint64(1092)] * x9
-            ui -= S[o + np.uint64(1096)] * x10
-            ui -= S[o + np.uint64(1100)] * x11
-            ui -= S[o + np.uint64(1104)] * x12
-            ui -= S[o + np.uint64(1108)] * x13
-            ui -= S[o + np.uint64(1112)] * f0
-            ui -= S[o + np.uint64(1116)] * f1
-            ui -= S[o + np.uint64(1120)] * f2
-            ui -= S[o + np.uint64(1124)] * f3
-            S[o + np.uint64(432)] = ui
-            ui = (S[o + np.uint64(1248)] * zr0 + S[o + np.uint64(1252)] * zr1) + (S[o + np.uint64(1256)] * zr2 + S[o + np.uint64(1260)] * zr3)
-            ui -= S[o + np.uint64(1128)] * x0
-            ui -= S[o + np.uint64(1132)] * x1
-            ui -= S[o + np.uint64(1136)] * x2
-            ui -= S[o + np.uint64(1140)] * x3
-            ui -= S[o + np.uint64(1144)] * x4
-            ui -= S[o + np.uint64(1148)] * x5
-            ui -= S[o + np.uint64(1152)] * x6
-            ui -= S[o + np.uint64(1156)] * x7
-            ui -= S[o + np.uint64(1160)] * x8
-            ui -= S[o + np.uint64(1164)] * x9
-            ui -= S[o + np.uint64(1168)] * x10
-            ui -= S[o + np.uint64(1172)] * x11
-            ui -= S[o + np.uint64(1176)] * x12
-            ui -= S[o + np.uint64(1180)] * x13
-            ui -= S[o + np.uint64(1184)] * f0
-            ui -= S[o + np.uint64(1188)] * f1
-            ui -= S[o + np.uint64(1192)] * f2
-            ui -= S[o + np.uint64(1196)] * f3
-            S[o + np.uint64(436)] = ui
+            S[o + np.uint64(248)] = al if good else 0.0
+            S[o + np.uint64(592)] = tr0
+            S[o + np.uint64(600)] = tr1
+            S[o + np.uint64(608)] = tr2
+            S[o + np.uint64(616)] = tr3
+            S[o + np.uint64(624)] = rv0
+            S[o + np.uint64(632)] = rv1
+            S[o + np.uint64(640)] = rv2
+            S[o + np.uint64(648)] = rv3
+            S[o + np.uint64(656)] = vb0
+            S[o + np.uint64(664)] = vb1
+            S[o + np.uint64(672)] = vb2
+            S[o + np.uint64(680)] = vb3
+            S[o + np.uint64(688)] = ext0
+            S[o + np.uint64(696)] = ext1
+            S[o + np.uint64(704)] = ext2
+            S[o + np.uint64(712)] = ext3
+            S[o + np.uint64(720)] = ab0
+            S[o + np.uint64(728)] = ab1
+            S[o + np.uint64(736)] = ab2
+            S[o + np.uint64(768)] = dd0
+            S[o + np.uint64(776)] = dd1
+            S[o + np.uint64(784)] = dd2
+            S[o + np.uint64(792)] = dd3
+            S[o + np.uint64(800)] = float(m)
+            ui = (S[o + np.uint64(2400)] * zr0 + S[o + np.uint64(2408)] * zr1) + (S[o + np.uint64(2416)] * zr2 + S[o + np.uint64(2424)] * zr3)
+            ui -= S[o + np.uint64(1824)] * x0
+            ui -= S[o + np.uint64(1832)] * x1
+            ui -= S[o + np.uint64(1840)] * x2
+            ui -= S[o + np.uint64(1848)] * x3
+            ui -= S[o + np.uint64(1856)] * x4
+            ui -= S[o + np.uint64(1864)] * x5
+            ui -= S[o + np.uint64(1872)] * x6
+            ui -= S[o + np.uint64(1880)] * x7
+            ui -= S[o + np.uint64(1888)] * x8
+            ui -= S[o + np.uint64(1896)] * x9
+            ui -= S[o + np.uint64(1904)] * x10
+            ui -= S[o + np.uint64(1912)] * x11
+            ui -= S[o + np.uint64(1920)] * x12
+            ui -= S[o + np.uint64(1928)] * x13
+            ui -= S[o + np.uint64(1936)] * f0
+            ui -= S[o + np.uint64(1944)] * f1
+            ui -= S[o + np.uint64(1952)] * f2
+            ui -= S[o + np.uint64(1960)] * f3
+            S[o + np.uint64(848)] = ui
+            ui = (S[o + np.uint64(2432)] * zr0 + S[o + np.uint64(2440)] * zr1) + (S[o + np.uint64(2448)] * zr2 + S[o + np.uint64(2456)] * zr3)
+            ui -= S[o + np.uint64(1968)] * x0
+            ui -= S[o + np.uint64(1976)] * x1
+            ui -= S[o + np.uint64(1984)] * x2
+            ui -= S[o + np.uint64(1992)] * x3
+            ui -= S[o + np.uint64(2000)] * x4
+            ui -= S[o + np.uint64(2008)] * x5
+            ui -= S[o + np.uint64(2016)] * x6
+            ui -= S[o + np.uint64(2024)] * x7
+            ui -= S[o + np.uint64(2032)] * x8
+            ui -= S[o + np.uint64(2040)] * x9
+            ui -= S[o + np.uint64(2048)] * x10
+            ui -= S[o + np.uint64(2056)] * x11
+            ui -= S[o + np.uint64(2064)] * x12
+            ui -= S[o + np.uint64(2072)] * x13
+            ui -= S[o + np.uint64(2080)] * f0
+            ui -= S[o + np.uint64(2088)] * f1
+            ui -= S[o + np.uint64(2096)] * f2
+            ui -= S[o + np.uint64(2104)] * f3
+            S[o + np.uint64(856)] = ui
+            ui = (S[o + np.uint64(2464)] * zr0 + S[o + np.uint64(2472)] * zr1) + (S[o + np.uint64(2480)] * zr2 + S[o + np.uint64(2488)] * zr3)
+            ui -= S[o + np.uint64(2112)] * x0
+            ui -= S[o + np.uint64(2120)] * x1
+            ui -= S[o + np.uint64(2128)] * x2
+            ui -= S[o + np.uint64(2136)] * x3
+            ui -= S[o + np.uint64(2144)] * x4
+            ui -= S[o + np.uint64(2152)] * x5
+            ui -= S[o + np.uint64(2160)] * x6
+            ui -= S[o + np.uint64(2168)] * x7
+            ui -= S[o + np.uint64(2176)] * x8
+            ui -= S[o + np.uint64(2184)] * x9
+            ui -= S[o + np.uint64(2192)] * x10
+            ui -= S[o + np.uint64(2200)] * x11
+            ui -= S[o + np.uint64(2208)] * x12
+            ui -= S[o + np.uint64(2216)] * x13
+            ui -= S[o + np.uint64(2224)] * f0
+            ui -= S[o + np.uint64(2232)] * f1
+            ui -= S[o + np.uint64(2240)] * f2
+            ui -= S[o + np.uint64(2248)] * f3
+            S[o + np.uint64(864)] = ui
+            ui = (S[o + np.uint64(2496)] * zr0 + S[o + np.uint64(2504)] * zr1) + (S[o + np.uint64(2512)] * zr2 + S[o + np.uint64(2520)] * zr3)
+            ui -= S[o + np.uint64(2256)] * x0
+            ui -= S[o + np.uint64(2264)] * x1
+            ui -= S[o + np.uint64(2272)] * x2
+            ui -= S[o + np.uint64(2280)] * x3
+            ui -= S[o + np.uint64(2288)] * x4
+            ui -= S[o + np.uint64(2296)] * x5
+            ui -= S[o + np.uint64(2304)] * x6
+            ui -= S[o + np.uint64(2312)] * x7
+            ui -= S[o + np.uint64(2320)] * x8
+            ui -= S[o + np.uint64(2328)] * x9
+            ui -= S[o + np.uint64(2336)] * x10
+            ui -= S[o + np.uint64(2344)] * x11
+            ui -= S[o + np.uint64(2352)] * x12
+            ui -= S[o + np.uint64(2360)] * x13
+            ui -= S[o + np.uint64(2368)] * f0
+            ui -= S[o + np.uint64(2376)] * f1
+            ui -= S[o + np.uint64(2384)] * f2
+            ui -= S[o + np.uint64(2392)] * f3
+            S[o + np.uint64(872)] = ui
     return n_air, n_bad
 
 
@@ -574,27 +576,27 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     n_air = 0
     n_bad = 0
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
             x0 = S[o + np.uint64(0)]
-            x1 = S[o + np.uint64(4)]
-            x2 = S[o + np.uint64(8)]
-            x3 = S[o + np.uint64(12)]
-            x4 = S[o + np.uint64(16)]
-            x5 = S[o + np.uint64(20)]
-            x6 = S[o + np.uint64(24)]
-            x7 = S[o + np.uint64(28)]
-            x8 = S[o + np.uint64(32)]
-            x9 = S[o + np.uint64(36)]
-            x10 = S[o + np.uint64(40)]
-            x11 = S[o + np.uint64(44)]
-            x12 = S[o + np.uint64(48)]
-            x13 = S[o + np.uint64(52)]
-            f0 = S[o + np.uint64(56)]
-            f1 = S[o + np.uint64(60)]
-            f2 = S[o + np.uint64(64)]
-            f3 = S[o + np.uint64(68)]
+            x1 = S[o + np.uint64(8)]
+            x2 = S[o + np.uint64(16)]
+            x3 = S[o + np.uint64(24)]
+            x4 = S[o + np.uint64(32)]
+            x5 = S[o + np.uint64(40)]
+            x6 = S[o + np.uint64(48)]
+            x7 = S[o + np.uint64(56)]
+            x8 = S[o + np.uint64(64)]
+            x9 = S[o + np.uint64(72)]
+            x10 = S[o + np.uint64(80)]
+            x11 = S[o + np.uint64(88)]
+            x12 = S[o + np.uint64(96)]
+            x13 = S[o + np.uint64(104)]
+            f0 = S[o + np.uint64(112)]
+            f1 = S[o + np.uint64(120)]
+            f2 = S[o + np.uint64(128)]
+            f3 = S[o + np.uint64(136)]
             zb0 = x0 + (cx0 * x1 + cy0 * x8)
             vb0 = x4 + (cx0 * x5 + cy0 * x11)
             zw0 = x2 + 1.0 * x9
@@ -639,68 +641,68 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             trv = max(max(abs(tr0), abs(tr1)), max(abs(tr2), abs(tr3)))
             acm = max(max(abs(dd0), abs(dd1)), max(abs(dd2), abs(dd3)))
             good = ((trv <= DIVERGED_TRAVEL_M) & (acm <= DIVERGED_ACCEL_M_S2) & (-ext0 <= tt0) & (-ext1 <= tt1) & (-ext2 <= tt2) & (-ext3 <= tt3))
-            al = S[o + np.uint64(124)]
-            S[o + np.uint64(404)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
+            al = S[o + np.uint64(248)]
+            S[o + np.uint64(808)] = 1.0 if ((not good) & (al != 0.0)) else 0.0
             n_bad += 0 if good else 1
-            S[o + np.uint64(124)] = al if good else 0.0
-            S[o + np.uint64(296)] = tr0
-            S[o + np.uint64(300)] = tr1
-            S[o + np.uint64(304)] = tr2
-            S[o + np.uint64(308)] = tr3
-            S[o + np.uint64(312)] = rv0
-            S[o + np.uint64(316)] = rv1
-            S[o + np.uint64(320)] = rv2
-            S[o + np.uint64(324)] = rv3
-            S[o + np.uint64(328)] = vb0
-            S[o + np.uint64(332)] = vb1
-            S[o + np.uint64(336)] = vb2
-            S[o + np.uint64(340)] = vb3
-            S[o + np.uint64(344)] = ext0
-            S[o + np.uint64(348)] = ext1
-            S[o + np.uint64(352)] = ext2
-            S[o + np.uint64(356)] = ext3
-            S[o + np.uint64(360)] = ab0
-            S[o + np.uint64(364)] = ab1
-            S[o + np.uint64(368)] = ab2
-            S[o + np.uint64(384)] = dd0
-            S[o + np.uint64(388)] = dd1
-            S[o + np.uint64(392)] = dd2
-            S[o + np.uint64(396)] = dd3
-            S[o + np.uint64(400)] = float(m)
-            st0 = -hb0 * zb0 if first else S[o + np.uint64(104)]
+            S[o + np.uint64(248)] = al if good else 0.0
+            S[o + np.uint64(592)] = tr0
+            S[o + np.uint64(600)] = tr1
+            S[o + np.uint64(608)] = tr2
+            S[o + np.uint64(616)] = tr3
+            S[o + np.uint64(624)] = rv0
+            S[o + np.uint64(632)] = rv1
+            S[o + np.uint64(640)] = rv2
+            S[o + np.uint64(648)] = rv3
+            S[o + np.uint64(656)] = vb0
+            S[o + np.uint64(664)] = vb1
+            S[o + np.uint64(672)] = vb2
+            S[o + np.uint64(680)] = vb3
+            S[o + np.uint64(688)] = ext0
+            S[o + np.uint64(696)] = ext1
+            S[o + np.uint64(704)] = ext2
+            S[o + np.uint64(712)] = ext3
+            S[o + np.uint64(720)] = ab0
+            S[o + np.uint64(728)] = ab1
+            S[o + np.uint64(736)] = ab2
+            S[o + np.uint64(768)] = dd0
+            S[o + np.uint64(776)] = dd1
+            S[o + np.uint64(784)] = dd2
+            S[o + np.uint64(792)] = dd3
+            S[o + np.uint64(800)] = float(m)
+            st0 = -hb0 * zb0 if first else S[o + np.uint64(208)]
             hy0 = hb0 * zb0 + st0
-            S[o + np.uint64(104)] = hb1 * zb0 - ha1 * hy0
-            S[o + np.uint64(408)] = hy0
-            st1 = -hb0 * zb1 if first else S[o + np.uint64(108)]
+            S[o + np.uint64(208)] = hb1 * zb0 - ha1 * hy0
+            S[o + np.uint64(816)] = hy0
+            st1 = -hb0 * zb1 if first else S[o + np.uint64(216)]
             hy1 = hb0 * zb1 + st1
-            S[o + np.uint64(108)] = hb1 * zb1 - ha1 * hy1
-            S[o + np.uint64(412)] = hy1
-            st2 = -hb0 * zb2 if first else S[o + np.uint64(112)]
+            S[o + np.uint64(216)] = hb1 * zb1 - ha1 * hy1
+            S[o + np.uint64(824)] = hy1
+            st2 = -hb0 * zb2 if first else S[o + np.uint64(224)]
             hy2 = hb0 * zb2 + st2
-            S[o + np.uint64(112)] = hb1 * zb2 - ha1 * hy2
-            S[o + np.uint64(416)] = hy2
-            st3 = -hb0 * zb3 if first else S[o + np.uint64(116)]
+            S[o + np.uint64(224)] = hb1 * zb2 - ha1 * hy2
+            S[o + np.uint64(832)] = hy2
+            st3 = -hb0 * zb3 if first else S[o + np.uint64(232)]
             hy3 = hb0 * zb3 + st3
-            S[o + np.uint64(116)] = hb1 * zb3 - ha1 * hy3
-            S[o + np.uint64(420)] = hy3
+            S[o + np.uint64(232)] = hb1 * zb3 - ha1 * hy3
+            S[o + np.uint64(840)] = hy3
             sel1 = pair == 1.0
             sel2 = pair == 2.0
             pi0 = hy0 if sel2 else (tr0 if sel1 else vb0)
             pj0 = vb0 if sel2 else (rv0 if sel1 else dd0)
-            S[o + np.uint64(552)] = pi0
-            S[o + np.uint64(568)] = pj0
+            S[o + np.uint64(1104)] = pi0
+            S[o + np.uint64(1136)] = pj0
             pi1 = hy1 if sel2 else (tr1 if sel1 else vb1)
             pj1 = vb1 if sel2 else (rv1 if sel1 else dd1)
-            S[o + np.uint64(556)] = pi1
-            S[o + np.uint64(572)] = pj1
+            S[o + np.uint64(1112)] = pi1
+            S[o + np.uint64(1144)] = pj1
             pi2 = hy2 if sel2 else (tr2 if sel1 else vb2)
             pj2 = vb2 if sel2 else (rv2 if sel1 else dd2)
-            S[o + np.uint64(560)] = pi2
-            S[o + np.uint64(576)] = pj2
+            S[o + np.uint64(1120)] = pi2
+            S[o + np.uint64(1152)] = pj2
             pi3 = hy3 if sel2 else (tr3 if sel1 else vb3)
             pj3 = vb3 if sel2 else (rv3 if sel1 else dd3)
-            S[o + np.uint64(564)] = pi3
-            S[o + np.uint64(580)] = pj3
+            S[o + np.uint64(1128)] = pi3
+            S[o + np.uint64(1160)] = pj3
     return n_air, n_bad
 
 
@@ -709,43 +711,43 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Fuzzy placement: cells, triangles and weights of the four lookups."""
     row_len = K[245]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            pi0 = S[o + np.uint64(552)]
-            pi1 = S[o + np.uint64(556)]
-            pi2 = S[o + np.uint64(560)]
-            pi3 = S[o + np.uint64(564)]
-            pj0 = S[o + np.uint64(568)]
-            pj1 = S[o + np.uint64(572)]
-            pj2 = S[o + np.uint64(576)]
-            pj3 = S[o + np.uint64(580)]
-            z0 = S[o + np.uint64(756)]
-            z1 = S[o + np.uint64(760)]
-            z2 = S[o + np.uint64(764)]
-            z3 = S[o + np.uint64(768)]
-            z4 = S[o + np.uint64(772)]
-            z5 = S[o + np.uint64(776)]
-            z6 = S[o + np.uint64(780)]
-            z7 = S[o + np.uint64(784)]
-            z8 = S[o + np.uint64(788)]
-            z9 = S[o + np.uint64(792)]
-            z10 = S[o + np.uint64(796)]
-            z17 = S[o + np.uint64(824)]
-            z18 = S[o + np.uint64(828)]
-            z19 = S[o + np.uint64(832)]
-            z20 = S[o + np.uint64(836)]
-            z21 = S[o + np.uint64(840)]
-            z22 = S[o + np.uint64(844)]
-            z29 = S[o + np.uint64(872)]
-            z30 = S[o + np.uint64(876)]
-            z31 = S[o + np.uint64(880)]
-            z32 = S[o + np.uint64(884)]
-            z33 = S[o + np.uint64(888)]
-            z34 = S[o + np.uint64(892)]
-            zbase = S[o + np.uint64(896)]
-            zivs = S[o + np.uint64(900)]
-            zias = S[o + np.uint64(904)]
+            pi0 = S[o + np.uint64(1104)]
+            pi1 = S[o + np.uint64(1112)]
+            pi2 = S[o + np.uint64(1120)]
+            pi3 = S[o + np.uint64(1128)]
+            pj0 = S[o + np.uint64(1136)]
+            pj1 = S[o + np.uint64(1144)]
+            pj2 = S[o + np.uint64(1152)]
+            pj3 = S[o + np.uint64(1160)]
+            z0 = S[o + np.uint64(1512)]
+            z1 = S[o + np.uint64(1520)]
+            z2 = S[o + np.uint64(1528)]
+            z3 = S[o + np.uint64(1536)]
+            z4 = S[o + np.uint64(1544)]
+            z5 = S[o + np.uint64(1552)]
+            z6 = S[o + np.uint64(1560)]
+            z7 = S[o + np.uint64(1568)]
+            z8 = S[o + np.uint64(1576)]
+            z9 = S[o + np.uint64(1584)]
+            z10 = S[o + np.uint64(1592)]
+            z17 = S[o + np.uint64(1648)]
+            z18 = S[o + np.uint64(1656)]
+            z19 = S[o + np.uint64(1664)]
+            z20 = S[o + np.uint64(1672)]
+            z21 = S[o + np.uint64(1680)]
+            z22 = S[o + np.uint64(1688)]
+            z29 = S[o + np.uint64(1744)]
+            z30 = S[o + np.uint64(1752)]
+            z31 = S[o + np.uint64(1760)]
+            z32 = S[o + np.uint64(1768)]
+            z33 = S[o + np.uint64(1776)]
+            z34 = S[o + np.uint64(1784)]
+            zbase = S[o + np.uint64(1792)]
+            zivs = S[o + np.uint64(1800)]
+            zias = S[o + np.uint64(1808)]
             t = pi0 * zivs
             t = 0.0 if t != t else t
             t = min(max(t, -1.0), 1.0)
@@ -785,12 +787,12 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             e01 = max(vv - uu, 0.0)
             k0 = kf + 2.0 if flip else kf
             k1 = kf if flip else kf + 2.0
-            S[o + np.uint64(456)] = k0
-            S[o + np.uint64(460)] = k1 if e01 > 0.0 else k0 + m2
-            S[o + np.uint64(464)] = k1 + m2
-            S[o + np.uint64(468)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(472)] = e01 if e01 > 0.0 else e10
-            S[o + np.uint64(476)] = uu - e10
+            S[o + np.uint64(912)] = k0
+            S[o + np.uint64(920)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(928)] = k1 + m2
+            S[o + np.uint64(936)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(944)] = e01 if e01 > 0.0 else e10
+            S[o + np.uint64(952)] = uu - e10
             t = pi1 * zivs
             t = 0.0 if t != t else t
             t = min(max(t, -1.0), 1.0)
@@ -830,12 +832,12 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             e01 = max(vv - uu, 0.0)
             k0 = kf + 2.0 if flip else kf
             k1 = kf if flip else kf + 2.0
-            S[o + np.uint64(480)] = k0
-            S[o + np.uint64(484)] = k1 if e01 > 0.0 else k0 + m2
-            S[o + np.uint64(488)] = k1 + m2
-            S[o + np.uint64(492)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(496)] = e01 if e01 > 0.0 else e10
-            S[o + np.uint64(500)] = uu - e10
+            S[o + np.uint64(960)] = k0
+            S[o + np.uint64(968)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(976)] = k1 + m2
+            S[o + np.uint64(984)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(992)] = e01 if e01 > 0.0 else e10
+            S[o + np.uint64(1000)] = uu - e10
             t = pi2 * zivs
             t = 0.0 if t != t else t
             t = min(max(t, -1.0), 1.0)
@@ -875,12 +877,12 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             e01 = max(vv - uu, 0.0)
             k0 = kf + 2.0 if flip else kf
             k1 = kf if flip else kf + 2.0
-            S[o + np.uint64(504)] = k0
-            S[o + np.uint64(508)] = k1 if e01 > 0.0 else k0 + m2
-            S[o + np.uint64(512)] = k1 + m2
-            S[o + np.uint64(516)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(520)] = e01 if e01 > 0.0 else e10
-            S[o + np.uint64(524)] = uu - e10
+            S[o + np.uint64(1008)] = k0
+            S[o + np.uint64(1016)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(1024)] = k1 + m2
+            S[o + np.uint64(1032)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(1040)] = e01 if e01 > 0.0 else e10
+            S[o + np.uint64(1048)] = uu - e10
             t = pi3 * zivs
             t = 0.0 if t != t else t
             t = min(max(t, -1.0), 1.0)
@@ -920,12 +922,12 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             e01 = max(vv - uu, 0.0)
             k0 = kf + 2.0 if flip else kf
             k1 = kf if flip else kf + 2.0
-            S[o + np.uint64(528)] = k0
-            S[o + np.uint64(532)] = k1 if e01 > 0.0 else k0 + m2
-            S[o + np.uint64(536)] = k1 + m2
-            S[o + np.uint64(540)] = (np.nan if bad else 1.0) - uu - e01
-            S[o + np.uint64(544)] = e01 if e01 > 0.0 else e10
-            S[o + np.uint64(548)] = uu - e10
+            S[o + np.uint64(1056)] = k0
+            S[o + np.uint64(1064)] = k1 if e01 > 0.0 else k0 + m2
+            S[o + np.uint64(1072)] = k1 + m2
+            S[o + np.uint64(1080)] = (np.nan if bad else 1.0) - uu - e01
+            S[o + np.uint64(1088)] = e01 if e01 > 0.0 else e10
+            S[o + np.uint64(1096)] = uu - e10
     return 0
 
 
@@ -936,72 +938,72 @@ def h_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     rate_on = K[230] != 0.0
     rate_step = K[229]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            al = S[o + np.uint64(124)]
-            clip = S[o + np.uint64(748)]
-            nfm = S[o + np.uint64(908)]
+            al = S[o + np.uint64(248)]
+            clip = S[o + np.uint64(1496)]
+            nfm = S[o + np.uint64(1816)]
             hit = 0.0
-            w = nfm * (S[o + np.uint64(584)] / S[o + np.uint64(600)])
-            S[o + np.uint64(424)] = w
-            h = w + 0.5 * (w - S[o + np.uint64(72)]) if ext_on else w
+            w = nfm * (S[o + np.uint64(1168)] / S[o + np.uint64(1200)])
+            S[o + np.uint64(848)] = w
+            h = w + 0.5 * (w - S[o + np.uint64(144)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um0 = v
-            S[o + np.uint64(72)] = w
+            S[o + np.uint64(144)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(588)] / S[o + np.uint64(604)])
-            S[o + np.uint64(428)] = w
-            h = w + 0.5 * (w - S[o + np.uint64(76)]) if ext_on else w
+            w = nfm * (S[o + np.uint64(1176)] / S[o + np.uint64(1208)])
+            S[o + np.uint64(856)] = w
+            h = w + 0.5 * (w - S[o + np.uint64(152)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um1 = v
-            S[o + np.uint64(76)] = w
+            S[o + np.uint64(152)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(592)] / S[o + np.uint64(608)])
-            S[o + np.uint64(432)] = w
-            h = w + 0.5 * (w - S[o + np.uint64(80)]) if ext_on else w
+            w = nfm * (S[o + np.uint64(1184)] / S[o + np.uint64(1216)])
+            S[o + np.uint64(864)] = w
+            h = w + 0.5 * (w - S[o + np.uint64(160)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um2 = v
-            S[o + np.uint64(80)] = w
+            S[o + np.uint64(160)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = nfm * (S[o + np.uint64(596)] / S[o + np.uint64(612)])
-            S[o + np.uint64(436)] = w
-            h = w + 0.5 * (w - S[o + np.uint64(84)]) if ext_on else w
+            w = nfm * (S[o + np.uint64(1192)] / S[o + np.uint64(1224)])
+            S[o + np.uint64(872)] = w
+            h = w + 0.5 * (w - S[o + np.uint64(168)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um3 = v
-            S[o + np.uint64(84)] = w
+            S[o + np.uint64(168)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            S[o + np.uint64(176)] += al * hit
+            S[o + np.uint64(352)] += al * hit
             hit = 0.0
-            last = S[o + np.uint64(88)]
+            last = S[o + np.uint64(176)]
             d = um0 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um0 = lim if over else um0
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(92)]
+            last = S[o + np.uint64(184)]
             d = um1 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um1 = lim if over else um1
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(96)]
+            last = S[o + np.uint64(192)]
             d = um2 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um2 = lim if over else um2
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(100)]
+            last = S[o + np.uint64(200)]
             d = um3 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um3 = lim if over else um3
             hit = 1.0 if over else hit
-            S[o + np.uint64(180)] += al * hit
-            S[o + np.uint64(440)] = um0
-            S[o + np.uint64(444)] = um1
-            S[o + np.uint64(448)] = um2
-            S[o + np.uint64(452)] = um3
+            S[o + np.uint64(360)] += al * hit
+            S[o + np.uint64(880)] = um0
+            S[o + np.uint64(888)] = um1
+            S[o + np.uint64(896)] = um2
+            S[o + np.uint64(904)] = um3
     return 0
 
 
@@ -1012,67 +1014,67 @@ def h_plain(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     rate_on = K[230] != 0.0
     rate_step = K[229]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            al = S[o + np.uint64(124)]
-            clip = S[o + np.uint64(748)]
+            al = S[o + np.uint64(248)]
+            clip = S[o + np.uint64(1496)]
             hit = 0.0
-            w = S[o + np.uint64(424)]
-            h = w + 0.5 * (w - S[o + np.uint64(72)]) if ext_on else w
+            w = S[o + np.uint64(848)]
+            h = w + 0.5 * (w - S[o + np.uint64(144)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um0 = v
-            S[o + np.uint64(72)] = w
+            S[o + np.uint64(144)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = S[o + np.uint64(428)]
-            h = w + 0.5 * (w - S[o + np.uint64(76)]) if ext_on else w
+            w = S[o + np.uint64(856)]
+            h = w + 0.5 * (w - S[o + np.uint64(152)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um1 = v
-            S[o + np.uint64(76)] = w
+            S[o + np.uint64(152)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = S[o + np.uint64(432)]
-            h = w + 0.5 * (w - S[o + np.uint64(80)]) if ext_on else w
+            w = S[o + np.uint64(864)]
+            h = w + 0.5 * (w - S[o + np.uint64(160)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um2 = v
-            S[o + np.uint64(80)] = w
+            S[o + np.uint64(160)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            w = S[o + np.uint64(436)]
-            h = w + 0.5 * (w - S[o + np.uint64(84)]) if ext_on else w
+            w = S[o + np.uint64(872)]
+            h = w + 0.5 * (w - S[o + np.uint64(168)]) if ext_on else w
             v = min(max(h, -clip), clip)
             um3 = v
-            S[o + np.uint64(84)] = w
+            S[o + np.uint64(168)] = w
             hit = 1.0 if abs(v) >= f_lim else hit
-            S[o + np.uint64(176)] += al * hit
+            S[o + np.uint64(352)] += al * hit
             hit = 0.0
-            last = S[o + np.uint64(88)]
+            last = S[o + np.uint64(176)]
             d = um0 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um0 = lim if over else um0
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(92)]
+            last = S[o + np.uint64(184)]
             d = um1 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um1 = lim if over else um1
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(96)]
+            last = S[o + np.uint64(192)]
             d = um2 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um2 = lim if over else um2
             hit = 1.0 if over else hit
-            last = S[o + np.uint64(100)]
+            last = S[o + np.uint64(200)]
             d = um3 - last
             over = rate_on & (abs(d) > rate_step)
             lim = last + (rate_step if d > 0.0 else -rate_step)
             um3 = lim if over else um3
             hit = 1.0 if over else hit
-            S[o + np.uint64(180)] += al * hit
-            S[o + np.uint64(440)] = um0
-            S[o + np.uint64(444)] = um1
-            S[o + np.uint64(448)] = um2
-            S[o + np.uint64(452)] = um3
+            S[o + np.uint64(360)] += al * hit
+            S[o + np.uint64(880)] = um0
+            S[o + np.uint64(888)] = um1
+            S[o + np.uint64(896)] = um2
+            S[o + np.uint64(904)] = um3
     return 0
 
 
@@ -1083,48 +1085,48 @@ def l_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     a2 = K[239]
     inv_2r = K[240]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            al = S[o + np.uint64(124)]
+            al = S[o + np.uint64(248)]
             hit = 0.0
-            v = S[o + np.uint64(312)]
-            f = S[o + np.uint64(440)]
+            v = S[o + np.uint64(624)]
+            f = S[o + np.uint64(880)]
             sq = np.sqrt(v * v + a4)
             pos = v >= 0.0
             hi = a2 / (sq + v) if pos else (sq - v) * inv_2r
             lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)
             over = (f > hi) | (f < lo)
-            S[o + np.uint64(440)] = (hi if f > hi else lo) if over else f
+            S[o + np.uint64(880)] = (hi if f > hi else lo) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(316)]
-            f = S[o + np.uint64(444)]
+            v = S[o + np.uint64(632)]
+            f = S[o + np.uint64(888)]
             sq = np.sqrt(v * v + a4)
             pos = v >= 0.0
             hi = a2 / (sq + v) if pos else (sq - v) * inv_2r
             lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)
             over = (f > hi) | (f < lo)
-            S[o + np.uint64(444)] = (hi if f > hi else lo) if over else f
+            S[o + np.uint64(888)] = (hi if f > hi else lo) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(320)]
-            f = S[o + np.uint64(448)]
+            v = S[o + np.uint64(640)]
+            f = S[o + np.uint64(896)]
             sq = np.sqrt(v * v + a4)
             pos = v >= 0.0
             hi = a2 / (sq + v) if pos else (sq - v) * inv_2r
             lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)
             over = (f > hi) | (f < lo)
-            S[o + np.uint64(448)] = (hi if f > hi else lo) if over else f
+            S[o + np.uint64(896)] = (hi if f > hi else lo) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(324)]
-            f = S[o + np.uint64(452)]
+            v = S[o + np.uint64(648)]
+            f = S[o + np.uint64(904)]
             sq = np.sqrt(v * v + a4)
             pos = v >= 0.0
             hi = a2 / (sq + v) if pos else (sq - v) * inv_2r
             lo = -(sq + v) * inv_2r if pos else -a2 / (sq - v)
             over = (f > hi) | (f < lo)
-            S[o + np.uint64(452)] = (hi if f > hi else lo) if over else f
+            S[o + np.uint64(904)] = (hi if f > hi else lo) if over else f
             hit = 1.0 if over else hit
-            S[o + np.uint64(184)] += al * hit
+            S[o + np.uint64(368)] += al * hit
     return 0
 
 
@@ -1135,36 +1137,36 @@ def l_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_m = K[232]
     pe = K[241]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            al = S[o + np.uint64(124)]
+            al = S[o + np.uint64(248)]
             hit = 0.0
-            v = S[o + np.uint64(312)]
-            f = S[o + np.uint64(440)]
+            v = S[o + np.uint64(624)]
+            f = S[o + np.uint64(880)]
             over = (f * v) * inv_eta_m > p_lim
             bb = pe / abs(v)
-            S[o + np.uint64(440)] = (bb if f > 0.0 else -bb) if over else f
+            S[o + np.uint64(880)] = (bb if f > 0.0 else -bb) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(316)]
-            f = S[o + np.uint64(444)]
+            v = S[o + np.uint64(632)]
+            f = S[o + np.uint64(888)]
             over = (f * v) * inv_eta_m > p_lim
             bb = pe / abs(v)
-            S[o + np.uint64(444)] = (bb if f > 0.0 else -bb) if over else f
+            S[o + np.uint64(888)] = (bb if f > 0.0 else -bb) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(320)]
-            f = S[o + np.uint64(448)]
+            v = S[o + np.uint64(640)]
+            f = S[o + np.uint64(896)]
             over = (f * v) * inv_eta_m > p_lim
             bb = pe / abs(v)
-            S[o + np.uint64(448)] = (bb if f > 0.0 else -bb) if over else f
+            S[o + np.uint64(896)] = (bb if f > 0.0 else -bb) if over else f
             hit = 1.0 if over else hit
-            v = S[o + np.uint64(324)]
-            f = S[o + np.uint64(452)]
+            v = S[o + np.uint64(648)]
+            f = S[o + np.uint64(904)]
             over = (f * v) * inv_eta_m > p_lim
             bb = pe / abs(v)
-            S[o + np.uint64(452)] = (bb if f > 0.0 else -bb) if over else f
+            S[o + np.uint64(904)] = (bb if f > 0.0 else -bb) if over else f
             hit = 1.0 if over else hit
-            S[o + np.uint64(184)] += al * hit
+            S[o + np.uint64(368)] += al * hit
     return 0
 
 
@@ -1176,58 +1178,58 @@ def m_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_c = K[236]
     eta_back = K[237]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            w = S[o + np.uint64(124)]
-            fi = S[o + np.uint64(56)]
-            pw = fi * S[o + np.uint64(312)]
+            w = S[o + np.uint64(248)]
+            fi = S[o + np.uint64(112)]
+            pw = fi * S[o + np.uint64(624)]
             ia = fi * inv_kf
             cu = r_ohm * (ia * ia)
             pdc = pw + cu
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
-            S[o + np.uint64(188)] += w * cu
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
+            S[o + np.uint64(376)] += w * cu
             pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(60)]
-            pw = fi * S[o + np.uint64(316)]
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(120)]
+            pw = fi * S[o + np.uint64(632)]
             ia = fi * inv_kf
             cu = r_ohm * (ia * ia)
             pdc = pw + cu
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
-            S[o + np.uint64(188)] += w * cu
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
+            S[o + np.uint64(376)] += w * cu
             pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(64)]
-            pw = fi * S[o + np.uint64(320)]
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(128)]
+            pw = fi * S[o + np.uint64(640)]
             ia = fi * inv_kf
             cu = r_ohm * (ia * ia)
             pdc = pw + cu
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
-            S[o + np.uint64(188)] += w * cu
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
+            S[o + np.uint64(376)] += w * cu
             pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(68)]
-            pw = fi * S[o + np.uint64(324)]
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(136)]
+            pw = fi * S[o + np.uint64(648)]
             ia = fi * inv_kf
             cu = r_ohm * (ia * ia)
             pdc = pw + cu
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
-            S[o + np.uint64(188)] += w * cu
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
+            S[o + np.uint64(376)] += w * cu
             pel = w * (pdc * inv_eta_c if pdc > 0.0 else pdc * eta_back)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            S[o + np.uint64(88)] = S[o + np.uint64(440)]
-            S[o + np.uint64(92)] = S[o + np.uint64(444)]
-            S[o + np.uint64(96)] = S[o + np.uint64(448)]
-            S[o + np.uint64(100)] = S[o + np.uint64(452)]
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            S[o + np.uint64(176)] = S[o + np.uint64(880)]
+            S[o + np.uint64(184)] = S[o + np.uint64(888)]
+            S[o + np.uint64(192)] = S[o + np.uint64(896)]
+            S[o + np.uint64(200)] = S[o + np.uint64(904)]
     return 0
 
 
@@ -1237,42 +1239,42 @@ def m_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     inv_eta_m = K[232]
     eta_g = K[233]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            w = S[o + np.uint64(124)]
-            fi = S[o + np.uint64(56)]
-            pw = fi * S[o + np.uint64(312)]
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
+            w = S[o + np.uint64(248)]
+            fi = S[o + np.uint64(112)]
+            pw = fi * S[o + np.uint64(624)]
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
             pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(60)]
-            pw = fi * S[o + np.uint64(316)]
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(120)]
+            pw = fi * S[o + np.uint64(632)]
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
             pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(64)]
-            pw = fi * S[o + np.uint64(320)]
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(128)]
+            pw = fi * S[o + np.uint64(640)]
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
             pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            fi = S[o + np.uint64(68)]
-            pw = fi * S[o + np.uint64(324)]
-            S[o + np.uint64(156)] += w * max(pw, 0.0)
-            S[o + np.uint64(160)] += w * max(-pw, 0.0)
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            fi = S[o + np.uint64(136)]
+            pw = fi * S[o + np.uint64(648)]
+            S[o + np.uint64(312)] += w * max(pw, 0.0)
+            S[o + np.uint64(320)] += w * max(-pw, 0.0)
             pel = w * (pw * inv_eta_m if pw > 0.0 else pw * eta_g)
-            S[o + np.uint64(164)] += pel
-            S[o + np.uint64(120)] += pel
-            S[o + np.uint64(88)] = S[o + np.uint64(440)]
-            S[o + np.uint64(92)] = S[o + np.uint64(444)]
-            S[o + np.uint64(96)] = S[o + np.uint64(448)]
-            S[o + np.uint64(100)] = S[o + np.uint64(452)]
+            S[o + np.uint64(328)] += pel
+            S[o + np.uint64(240)] += pel
+            S[o + np.uint64(176)] = S[o + np.uint64(880)]
+            S[o + np.uint64(184)] = S[o + np.uint64(888)]
+            S[o + np.uint64(192)] = S[o + np.uint64(896)]
+            S[o + np.uint64(200)] = S[o + np.uint64(904)]
     return 0
 
 
@@ -1500,110 +1502,110 @@ def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     decay = K[226]
     lgain = K[227]
     for b in range(nblk):
-        sb = np.uint64(b * 1264)
-        for l in range(4):
+        sb = np.uint64(b * 2528)
+        for l in range(8):
             o = sb + np.uint64(l)
-            v = S[o + np.uint64(360)]
-            y = sk0b0 * v + S[o + np.uint64(216)]
-            S[o + np.uint64(216)] = (sk0b1 * v - sk0a1 * y) + S[o + np.uint64(220)]
-            S[o + np.uint64(220)] = sk0b2 * v - sk0a2 * y
+            v = S[o + np.uint64(720)]
+            y = sk0b0 * v + S[o + np.uint64(432)]
+            S[o + np.uint64(432)] = (sk0b1 * v - sk0a1 * y) + S[o + np.uint64(440)]
+            S[o + np.uint64(440)] = sk0b2 * v - sk0a2 * y
             v = y
-            y = sk1b0 * v + S[o + np.uint64(224)]
-            S[o + np.uint64(224)] = (sk1b1 * v - sk1a1 * y) + S[o + np.uint64(228)]
-            S[o + np.uint64(228)] = sk1b2 * v - sk1a2 * y
+            y = sk1b0 * v + S[o + np.uint64(448)]
+            S[o + np.uint64(448)] = (sk1b1 * v - sk1a1 * y) + S[o + np.uint64(456)]
+            S[o + np.uint64(456)] = sk1b2 * v - sk1a2 * y
             v = y
-            y = sk2b0 * v + S[o + np.uint64(232)]
-            S[o + np.uint64(232)] = (sk2b1 * v - sk2a1 * y) + S[o + np.uint64(236)]
-            S[o + np.uint64(236)] = sk2b2 * v - sk2a2 * y
+            y = sk2b0 * v + S[o + np.uint64(464)]
+            S[o + np.uint64(464)] = (sk2b1 * v - sk2a1 * y) + S[o + np.uint64(472)]
+            S[o + np.uint64(472)] = sk2b2 * v - sk2a2 * y
             v = y
-            y = sk3b0 * v + S[o + np.uint64(240)]
-            S[o + np.uint64(240)] = (sk3b1 * v - sk3a1 * y) + S[o + np.uint64(244)]
-            S[o + np.uint64(244)] = sk3b2 * v - sk3a2 * y
+            y = sk3b0 * v + S[o + np.uint64(480)]
+            S[o + np.uint64(480)] = (sk3b1 * v - sk3a1 * y) + S[o + np.uint64(488)]
+            S[o + np.uint64(488)] = sk3b2 * v - sk3a2 * y
             v = y
             aw0 = v
-            S[o + np.uint64(372)] = v
-            v = S[o + np.uint64(364)]
-            y = se0b0 * v + S[o + np.uint64(248)]
-            S[o + np.uint64(248)] = (se0b1 * v - se0a1 * y) + S[o + np.uint64(252)]
-            S[o + np.uint64(252)] = se0b2 * v - se0a2 * y
+            S[o + np.uint64(744)] = v
+            v = S[o + np.uint64(728)]
+            y = se0b0 * v + S[o + np.uint64(496)]
+            S[o + np.uint64(496)] = (se0b1 * v - se0a1 * y) + S[o + np.uint64(504)]
+            S[o + np.uint64(504)] = se0b2 * v - se0a2 * y
             v = y
-            y = se1b0 * v + S[o + np.uint64(256)]
-            S[o + np.uint64(256)] = (se1b1 * v - se1a1 * y) + S[o + np.uint64(260)]
-            S[o + np.uint64(260)] = se1b2 * v - se1a2 * y
+            y = se1b0 * v + S[o + np.uint64(512)]
+            S[o + np.uint64(512)] = (se1b1 * v - se1a1 * y) + S[o + np.uint64(520)]
+            S[o + np.uint64(520)] = se1b2 * v - se1a2 * y
             v = y
-            y = se2b0 * v + S[o + np.uint64(264)]
-            S[o + np.uint64(264)] = (se2b1 * v - se2a1 * y) + S[o + np.uint64(268)]
-            S[o + np.uint64(268)] = se2b2 * v - se2a2 * y
+            y = se2b0 * v + S[o + np.uint64(528)]
+            S[o + np.uint64(528)] = (se2b1 * v - se2a1 * y) + S[o + np.uint64(536)]
+            S[o + np.uint64(536)] = se2b2 * v - se2a2 * y
             v = y
             aw1 = v
-            S[o + np.uint64(376)] = v
-            v = S[o + np.uint64(368)]
-            y = se0b0 * v + S[o + np.uint64(272)]
-            S[o + np.uint64(272)] = (se0b1 * v - se0a1 * y) + S[o + np.uint64(276)]
-            S[o + np.uint64(276)] = se0b2 * v - se0a2 * y
+            S[o + np.uint64(752)] = v
+            v = S[o + np.uint64(736)]
+            y = se0b0 * v + S[o + np.uint64(544)]
+            S[o + np.uint64(544)] = (se0b1 * v - se0a1 * y) + S[o + np.uint64(552)]
+            S[o + np.uint64(552)] = se0b2 * v - se0a2 * y
             v = y
-            y = se1b0 * v + S[o + np.uint64(280)]
-            S[o + np.uint64(280)] = (se1b1 * v - se1a1 * y) + S[o + np.uint64(284)]
-            S[o + np.uint64(284)] = se1b2 * v - se1a2 * y
+            y = se1b0 * v + S[o + np.uint64(560)]
+            S[o + np.uint64(560)] = (se1b1 * v - se1a1 * y) + S[o + np.uint64(568)]
+            S[o + np.uint64(568)] = se1b2 * v - se1a2 * y
             v = y
-            y = se2b0 * v + S[o + np.uint64(288)]
-            S[o + np.uint64(288)] = (se2b1 * v - se2a1 * y) + S[o + np.uint64(292)]
-            S[o + np.uint64(292)] = se2b2 * v - se2a2 * y
+            y = se2b0 * v + S[o + np.uint64(576)]
+            S[o + np.uint64(576)] = (se2b1 * v - se2a1 * y) + S[o + np.uint64(584)]
+            S[o + np.uint64(584)] = se2b2 * v - se2a2 * y
             v = y
             aw2 = v
-            S[o + np.uint64(380)] = v
-            w = S[o + np.uint64(124)]
-            S[o + np.uint64(128)] += w * (aw0 * aw0)
-            S[o + np.uint64(132)] += w * (aw1 * aw1)
-            S[o + np.uint64(136)] += w * (aw2 * aw2)
-            S[o + np.uint64(168)] += w if S[o + np.uint64(400)] != 0.0 else 0.0
+            S[o + np.uint64(760)] = v
+            w = S[o + np.uint64(248)]
+            S[o + np.uint64(256)] += w * (aw0 * aw0)
+            S[o + np.uint64(264)] += w * (aw1 * aw1)
+            S[o + np.uint64(272)] += w * (aw2 * aw2)
+            S[o + np.uint64(336)] += w if S[o + np.uint64(800)] != 0.0 else 0.0
             qq = aw0 * aw0
-            S[o + np.uint64(192)] += w * (qq * qq)
-            S[o + np.uint64(204)] = max(S[o + np.uint64(204)], w * abs(aw0))
+            S[o + np.uint64(384)] += w * (qq * qq)
+            S[o + np.uint64(408)] = max(S[o + np.uint64(408)], w * abs(aw0))
             qq = aw1 * aw1
-            S[o + np.uint64(196)] += w * (qq * qq)
-            S[o + np.uint64(208)] = max(S[o + np.uint64(208)], w * abs(aw1))
+            S[o + np.uint64(392)] += w * (qq * qq)
+            S[o + np.uint64(416)] = max(S[o + np.uint64(416)], w * abs(aw1))
             qq = aw2 * aw2
-            S[o + np.uint64(200)] += w * (qq * qq)
-            S[o + np.uint64(212)] = max(S[o + np.uint64(212)], w * abs(aw2))
-            S[o + np.uint64(140)] = max(S[o + np.uint64(140)], w * abs(S[o + np.uint64(296)]))
-            e = S[o + np.uint64(344)]
+            S[o + np.uint64(400)] += w * (qq * qq)
+            S[o + np.uint64(424)] = max(S[o + np.uint64(424)], w * abs(aw2))
+            S[o + np.uint64(280)] = max(S[o + np.uint64(280)], w * abs(S[o + np.uint64(592)]))
+            e = S[o + np.uint64(688)]
             fd = -f00 if (liftoff and e > d00) else -kt0 * e
-            S[o + np.uint64(172)] += w * (fd * fd)
-            S[o + np.uint64(144)] = max(S[o + np.uint64(144)], w * abs(S[o + np.uint64(300)]))
-            e = S[o + np.uint64(348)]
+            S[o + np.uint64(344)] += w * (fd * fd)
+            S[o + np.uint64(288)] = max(S[o + np.uint64(288)], w * abs(S[o + np.uint64(600)]))
+            e = S[o + np.uint64(696)]
             fd = -f01 if (liftoff and e > d01) else -kt1 * e
-            S[o + np.uint64(172)] += w * (fd * fd)
-            S[o + np.uint64(148)] = max(S[o + np.uint64(148)], w * abs(S[o + np.uint64(304)]))
-            e = S[o + np.uint64(352)]
+            S[o + np.uint64(344)] += w * (fd * fd)
+            S[o + np.uint64(296)] = max(S[o + np.uint64(296)], w * abs(S[o + np.uint64(608)]))
+            e = S[o + np.uint64(704)]
             fd = -f02 if (liftoff and e > d02) else -kt2 * e
-            S[o + np.uint64(172)] += w * (fd * fd)
-            S[o + np.uint64(152)] = max(S[o + np.uint64(152)], w * abs(S[o + np.uint64(308)]))
-            e = S[o + np.uint64(356)]
+            S[o + np.uint64(344)] += w * (fd * fd)
+            S[o + np.uint64(304)] = max(S[o + np.uint64(304)], w * abs(S[o + np.uint64(616)]))
+            e = S[o + np.uint64(712)]
             fd = -f03 if (liftoff and e > d03) else -kt3 * e
-            S[o + np.uint64(172)] += w * (fd * fd)
+            S[o + np.uint64(344)] += w * (fd * fd)
             x0 = S[o + np.uint64(0)]
-            x1 = S[o + np.uint64(4)]
-            x2 = S[o + np.uint64(8)]
-            x3 = S[o + np.uint64(12)]
-            x4 = S[o + np.uint64(16)]
-            x5 = S[o + np.uint64(20)]
-            x6 = S[o + np.uint64(24)]
-            x7 = S[o + np.uint64(28)]
-            x8 = S[o + np.uint64(32)]
-            x9 = S[o + np.uint64(36)]
-            x10 = S[o + np.uint64(40)]
-            x11 = S[o + np.uint64(44)]
-            x12 = S[o + np.uint64(48)]
-            x13 = S[o + np.uint64(52)]
-            f0 = S[o + np.uint64(56)]
-            f1 = S[o + np.uint64(60)]
-            f2 = S[o + np.uint64(64)]
-            f3 = S[o + np.uint64(68)]
-            um0 = S[o + np.uint64(440)]
-            um1 = S[o + np.uint64(444)]
-            um2 = S[o + np.uint64(448)]
-            um3 = S[o + np.uint64(452)]
+            x1 = S[o + np.uint64(8)]
+            x2 = S[o + np.uint64(16)]
+            x3 = S[o + np.uint64(24)]
+            x4 = S[o + np.uint64(32)]
+            x5 = S[o + np.uint64(40)]
+            x6 = S[o + np.uint64(48)]
+            x7 = S[o + np.uint64(56)]
+            x8 = S[o + np.uint64(64)]
+            x9 = S[o + np.uint64(72)]
+            x10 = S[o + np.uint64(80)]
+            x11 = S[o + np.uint64(88)]
+            x12 = S[o + np.uint64(96)]
+            x13 = S[o + np.uint64(104)]
+            f0 = S[o + np.uint64(112)]
+            f1 = S[o + np.uint64(120)]
+            f2 = S[o + np.uint64(128)]
+            f3 = S[o + np.uint64(136)]
+            um0 = S[o + np.uint64(880)]
+            um1 = S[o + np.uint64(888)]
+            um2 = S[o + np.uint64(896)]
+            um3 = S[o + np.uint64(904)]
             sy0 = f0 + f1
             sy1 = f2 + f3
             sy2 = um0 + um1
@@ -1613,23 +1615,23 @@ def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
             an2 = um0 - um1
             an3 = um2 - um3
             S[o + np.uint64(0)] = (((ps0_0 * x0 + ps0_1 * x1) + (ps0_2 * x2 + ps0_3 * x3)) + ((ps0_4 * x4 + ps0_5 * x5) + (ps0_6 * x6 + ps0_7 * x7))) + (((gs0_0 * sy0 + gs0_1 * sy1) + (gs0_2 * sy2 + gs0_3 * sy3)) + ri0)
-            S[o + np.uint64(4)] = (((ps1_0 * x0 + ps1_1 * x1) + (ps1_2 * x2 + ps1_3 * x3)) + ((ps1_4 * x4 + ps1_5 * x5) + (ps1_6 * x6 + ps1_7 * x7))) + (((gs1_0 * sy0 + gs1_1 * sy1) + (gs1_2 * sy2 + gs1_3 * sy3)) + ri1)
-            S[o + np.uint64(8)] = (((ps2_0 * x0 + ps2_1 * x1) + (ps2_2 * x2 + ps2_3 * x3)) + ((ps2_4 * x4 + ps2_5 * x5) + (ps2_6 * x6 + ps2_7 * x7))) + (((gs2_0 * sy0 + gs2_1 * sy1) + (gs2_2 * sy2 + gs2_3 * sy3)) + ri2)
-            S[o + np.uint64(12)] = (((ps3_0 * x0 + ps3_1 * x1) + (ps3_2 * x2 + ps3_3 * x3)) + ((ps3_4 * x4 + ps3_5 * x5) + (ps3_6 * x6 + ps3_7 * x7))) + (((gs3_0 * sy0 + gs3_1 * sy1) + (gs3_2 * sy2 + gs3_3 * sy3)) + ri3)
-            S[o + np.uint64(16)] = (((ps4_0 * x0 + ps4_1 * x1) + (ps4_2 * x2 + ps4_3 * x3)) + ((ps4_4 * x4 + ps4_5 * x5) + (ps4_6 * x6 + ps4_7 * x7))) + (((gs4_0 * sy0 + gs4_1 * sy1) + (gs4_2 * sy2 + gs4_3 * sy3)) + ri4)
-            S[o + np.uint64(20)] = (((ps5_0 * x0 + ps5_1 * x1) + (ps5_2 * x2 + ps5_3 * x3)) + ((ps5_4 * x4 + ps5_5 * x5) + (ps5_6 * x6 + ps5_7 * x7))) + (((gs5_0 * sy0 + gs5_1 * sy1) + (gs5_2 * sy2 + gs5_3 * sy3)) + ri5)
-            S[o + np.uint64(24)] = (((ps6_0 * x0 + ps6_1 * x1) + (ps6_2 * x2 + ps6_3 * x3)) + ((ps6_4 * x4 + ps6_5 * x5) + (ps6_6 * x6 + ps6_7 * x7))) + (((gs6_0 * sy0 + gs6_1 * sy1) + (gs6_2 * sy2 + gs6_3 * sy3)) + ri6)
-            S[o + np.uint64(28)] = (((ps7_0 * x0 + ps7_1 * x1) + (ps7_2 * x2 + ps7_3 * x3)) + ((ps7_4 * x4 + ps7_5 * x5) + (ps7_6 * x6 + ps7_7 * x7))) + (((gs7_0 * sy0 + gs7_1 * sy1) + (gs7_2 * sy2 + gs7_3 * sy3)) + ri7)
-            S[o + np.uint64(32)] = (((pa0_0 * x8 + pa0_1 * x9) + (pa0_2 * x10 + pa0_3 * x11)) + ((pa0_4 * x12 + pa0_5 * x13) + ri8)) + ((ga0_0 * an0 + ga0_1 * an1) + (ga0_2 * an2 + ga0_3 * an3))
-            S[o + np.uint64(36)] = (((pa1_0 * x8 + pa1_1 * x9) + (pa1_2 * x10 + pa1_3 * x11)) + ((pa1_4 * x12 + pa1_5 * x13) + ri9)) + ((ga1_0 * an0 + ga1_1 * an1) + (ga1_2 * an2 + ga1_3 * an3))
-            S[o + np.uint64(40)] = (((pa2_0 * x8 + pa2_1 * x9) + (pa2_2 * x10 + pa2_3 * x11)) + ((pa2_4 * x12 + pa2_5 * x13) + ri10)) + ((ga2_0 * an0 + ga2_1 * an1) + (ga2_2 * an2 + ga2_3 * an3))
-            S[o + np.uint64(44)] = (((pa3_0 * x8 + pa3_1 * x9) + (pa3_2 * x10 + pa3_3 * x11)) + ((pa3_4 * x12 + pa3_5 * x13) + ri11)) + ((ga3_0 * an0 + ga3_1 * an1) + (ga3_2 * an2 + ga3_3 * an3))
-            S[o + np.uint64(48)] = (((pa4_0 * x8 + pa4_1 * x9) + (pa4_2 * x10 + pa4_3 * x11)) + ((pa4_4 * x12 + pa4_5 * x13) + ri12)) + ((ga4_0 * an0 + ga4_1 * an1) + (ga4_2 * an2 + ga4_3 * an3))
-            S[o + np.uint64(52)] = (((pa5_0 * x8 + pa5_1 * x9) + (pa5_2 * x10 + pa5_3 * x11)) + ((pa5_4 * x12 + pa5_5 * x13) + ri13)) + ((ga5_0 * an0 + ga5_1 * an1) + (ga5_2 * an2 + ga5_3 * an3))
-            S[o + np.uint64(56)] = decay * f0 + lgain * um0
-            S[o + np.uint64(60)] = decay * f1 + lgain * um1
-            S[o + np.uint64(64)] = decay * f2 + lgain * um2
-            S[o + np.uint64(68)] = decay * f3 + lgain * um3
+            S[o + np.uint64(8)] = (((ps1_0 * x0 + ps1_1 * x1) + (ps1_2 * x2 + ps1_3 * x3)) + ((ps1_4 * x4 + ps1_5 * x5) + (ps1_6 * x6 + ps1_7 * x7))) + (((gs1_0 * sy0 + gs1_1 * sy1) + (gs1_2 * sy2 + gs1_3 * sy3)) + ri1)
+            S[o + np.uint64(16)] = (((ps2_0 * x0 + ps2_1 * x1) + (ps2_2 * x2 + ps2_3 * x3)) + ((ps2_4 * x4 + ps2_5 * x5) + (ps2_6 * x6 + ps2_7 * x7))) + (((gs2_0 * sy0 + gs2_1 * sy1) + (gs2_2 * sy2 + gs2_3 * sy3)) + ri2)
+            S[o + np.uint64(24)] = (((ps3_0 * x0 + ps3_1 * x1) + (ps3_2 * x2 + ps3_3 * x3)) + ((ps3_4 * x4 + ps3_5 * x5) + (ps3_6 * x6 + ps3_7 * x7))) + (((gs3_0 * sy0 + gs3_1 * sy1) + (gs3_2 * sy2 + gs3_3 * sy3)) + ri3)
+            S[o + np.uint64(32)] = (((ps4_0 * x0 + ps4_1 * x1) + (ps4_2 * x2 + ps4_3 * x3)) + ((ps4_4 * x4 + ps4_5 * x5) + (ps4_6 * x6 + ps4_7 * x7))) + (((gs4_0 * sy0 + gs4_1 * sy1) + (gs4_2 * sy2 + gs4_3 * sy3)) + ri4)
+            S[o + np.uint64(40)] = (((ps5_0 * x0 + ps5_1 * x1) + (ps5_2 * x2 + ps5_3 * x3)) + ((ps5_4 * x4 + ps5_5 * x5) + (ps5_6 * x6 + ps5_7 * x7))) + (((gs5_0 * sy0 + gs5_1 * sy1) + (gs5_2 * sy2 + gs5_3 * sy3)) + ri5)
+            S[o + np.uint64(48)] = (((ps6_0 * x0 + ps6_1 * x1) + (ps6_2 * x2 + ps6_3 * x3)) + ((ps6_4 * x4 + ps6_5 * x5) + (ps6_6 * x6 + ps6_7 * x7))) + (((gs6_0 * sy0 + gs6_1 * sy1) + (gs6_2 * sy2 + gs6_3 * sy3)) + ri6)
+            S[o + np.uint64(56)] = (((ps7_0 * x0 + ps7_1 * x1) + (ps7_2 * x2 + ps7_3 * x3)) + ((ps7_4 * x4 + ps7_5 * x5) + (ps7_6 * x6 + ps7_7 * x7))) + (((gs7_0 * sy0 + gs7_1 * sy1) + (gs7_2 * sy2 + gs7_3 * sy3)) + ri7)
+            S[o + np.uint64(64)] = (((pa0_0 * x8 + pa0_1 * x9) + (pa0_2 * x10 + pa0_3 * x11)) + ((pa0_4 * x12 + pa0_5 * x13) + ri8)) + ((ga0_0 * an0 + ga0_1 * an1) + (ga0_2 * an2 + ga0_3 * an3))
+            S[o + np.uint64(72)] = (((pa1_0 * x8 + pa1_1 * x9) + (pa1_2 * x10 + pa1_3 * x11)) + ((pa1_4 * x12 + pa1_5 * x13) + ri9)) + ((ga1_0 * an0 + ga1_1 * an1) + (ga1_2 * an2 + ga1_3 * an3))
+            S[o + np.uint64(80)] = (((pa2_0 * x8 + pa2_1 * x9) + (pa2_2 * x10 + pa2_3 * x11)) + ((pa2_4 * x12 + pa2_5 * x13) + ri10)) + ((ga2_0 * an0 + ga2_1 * an1) + (ga2_2 * an2 + ga2_3 * an3))
+            S[o + np.uint64(88)] = (((pa3_0 * x8 + pa3_1 * x9) + (pa3_2 * x10 + pa3_3 * x11)) + ((pa3_4 * x12 + pa3_5 * x13) + ri11)) + ((ga3_0 * an0 + ga3_1 * an1) + (ga3_2 * an2 + ga3_3 * an3))
+            S[o + np.uint64(96)] = (((pa4_0 * x8 + pa4_1 * x9) + (pa4_2 * x10 + pa4_3 * x11)) + ((pa4_4 * x12 + pa4_5 * x13) + ri12)) + ((ga4_0 * an0 + ga4_1 * an1) + (ga4_2 * an2 + ga4_3 * an3))
+            S[o + np.uint64(104)] = (((pa5_0 * x8 + pa5_1 * x9) + (pa5_2 * x10 + pa5_3 * x11)) + ((pa5_4 * x12 + pa5_5 * x13) + ri13)) + ((ga5_0 * an0 + ga5_1 * an1) + (ga5_2 * an2 + ga5_3 * an3))
+            S[o + np.uint64(112)] = decay * f0 + lgain * um0
+            S[o + np.uint64(120)] = decay * f1 + lgain * um1
+            S[o + np.uint64(128)] = decay * f2 + lgain * um2
+            S[o + np.uint64(136)] = decay * f3 + lgain * um3
     return 0
 
 
@@ -1668,7 +1670,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
                    liftoff, pair)
     S = np.zeros(nblk * NS * W)
     pack(S, plant.x0, fuzzy, kind == LQR, ctrl.c_sky, surfaces, ctrl.inv_vs, ctrl.inv_as,
-         ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk)
+         ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk, W)
     # views: the step's road heights are written where the stages read them (see _codegen)
     zk = K[248:248 + 4]
     zk1 = K[266:266 + 4]
@@ -1682,7 +1684,7 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
             zk1[j] = z_road[k + 1, j]
         seg = seg_index[k]
         if seg != cur_seg:
-            flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
+            flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint, W)
             cur_seg = seg
         za0 = K[248]
         za1 = K[249]
@@ -1719,12 +1721,12 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
         if n_bad > 0:
             for b in range(nblk):
                 n_dead += mark_diverged(S, np.uint64(b * NS * W), b, pc, c0, k, out.diverged,
-                                        out.div_step)
+                                        out.div_step, W)
         # 2b-2e: held value and limits; 3a: metering
         if active:
             if fuzzy:
                 p_fuzzy(S, K, nblk, first, ext_on)
-                gather(S, nblk, flat)
+                gather(S, nblk, flat, W)
                 h_fuzzy(S, K, nblk, first, ext_on)
             else:
                 h_plain(S, K, nblk, first, ext_on)
@@ -1743,20 +1745,20 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
                 sb = np.uint64(b * NS * W)
                 S[sb + np.uint64(S_MASK * W)] = float(dense_update(
                     S, sb, sym_ok, liftoff, plant.phi_m, plant.gu_m, plant.gr0_m, plant.gr1_m,
-                    plant.gc_m, zk, zk1))
+                    plant.gc_m, zk, zk1, W))
         if rec_now:
-            keep_old(S, np.uint64(0))
+            keep_old(S, np.uint64(0), W)
         # 3b-4c: filters, accumulators, mode-0 update, lag
         rest(S, K, nblk, first, ext_on)
         if dense:
             for b in range(nblk):
                 sb = np.uint64(b * NS * W)
-                dense_commit(S, sb, int(S[sb + np.uint64(S_MASK * W)]))
+                dense_commit(S, sb, int(S[sb + np.uint64(S_MASK * W)]), W)
         if rec_now:
-            record_row(rec[k // rec_stride], S, zk, corner, liftoff, act, hp_on)
+            record_row(rec[k // rec_stride], S, zk, corner, liftoff, act, hp_on, W)
         if n_dead > 0:
             for b in range(nblk):
-                freeze(S, np.uint64(b * NS * W), hp_on)
+                freeze(S, np.uint64(b * NS * W), hp_on, W)
     if n_steps > 0:
-        flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint)
-    copy_acc(S, nblk, pc, c0, out.acc)
+        flush_interval(S, nblk, pc, c0, cur_seg, dt / seg_dt[cur_seg], out.pint, W)
+    copy_acc(S, nblk, pc, c0, out.acc, W)
