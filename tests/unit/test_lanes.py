@@ -107,3 +107,21 @@ def test_width_follows_chunk_and_setting(monkeypatch: pytest.MonkeyPatch) -> Non
         kernel.lanes_for(64)
     with pytest.raises(ParameterError, match="lanes=5"):
         _chunking(64, None, 5)
+
+
+def test_stage_frames_are_realigned_in_llvm() -> None:
+    # The kernel's stages spill vector constants; LLVM aligns those slots only in a frame it
+    # realigns (alignstack). llvmlite silently drops the attribute from a function with no
+    # other attribute, so check that it reaches the compiled IR of a function that calls it.
+    import numba as nb
+
+    from evride.suspension._lanes import VECTOR_ALIGN, align_stack
+
+    @nb.njit
+    def probe(a):  # type: ignore[no-untyped-def]
+        align_stack()
+        return a[0] + 1.0
+
+    assert probe(np.ones(2)) == 2.0
+    ir = next(iter(probe.inspect_llvm().values()))
+    assert f"alignstack={VECTOR_ALIGN}" in ir or f"alignstack({VECTOR_ALIGN})" in ir

@@ -499,7 +499,7 @@ def _stage(name: str, doc: str, body: list[str], counts: bool) -> list[str]:
             raise ValueError(f"stage {name}: no source for {n!r}")
     out = ["", "", "@nb.njit(**_JIT)",
            f"def {name}(S, K, nblk, first, ext_on):  # pragma: no cover - compiled",
-           f'    """{doc}"""']
+           f'    """{doc}"""', "    align_stack()"]
     out += ["    " + line for line in pre]
     if counts:
         out += ["    n_air = 0", "    n_bad = 0"]

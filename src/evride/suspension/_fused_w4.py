@@ -24,6 +24,8 @@ from ._lanes import (
     S_MASK,
     SOS_E,
     SOS_K,
+    VECTOR_ALIGN,
+    align_stack,
     copy_acc,
     dense_commit,
     dense_update,
@@ -54,6 +56,7 @@ _JIT: dict[str, Any] = {**JIT, "error_model": "numpy"}
 @nb.njit(**_JIT)
 def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs and divergence of x_k (passive)."""
+    align_stack()
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
@@ -187,6 +190,7 @@ def a_passive(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, skyhook command."""
+    align_stack()
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
@@ -325,6 +329,7 @@ def a_skyhook(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, LQR command."""
+    align_stack()
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
@@ -538,6 +543,7 @@ def a_lqr(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Outputs, divergence, high-pass, fuzzy inputs (every input pair)."""
+    align_stack()
     cx0 = K[191]
     cy0 = K[192]
     ks0 = K[193]
@@ -709,6 +715,7 @@ def a_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Fuzzy placement: cells, triangles and weights of the four lookups."""
+    align_stack()
     row_len = K[245]
     for b in range(nblk):
         sb = np.uint64(b * 1264)
@@ -934,6 +941,7 @@ def p_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def h_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Fuzzy division, held value, force clip, slew limit."""
+    align_stack()
     f_lim = K[228]
     rate_on = K[230] != 0.0
     rate_step = K[229]
@@ -1010,6 +1018,7 @@ def h_fuzzy(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def h_plain(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Held value, force clip, slew limit."""
+    align_stack()
     f_lim = K[228]
     rate_on = K[230] != 0.0
     rate_step = K[229]
@@ -1081,6 +1090,7 @@ def h_plain(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def l_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Power limit, electromagnetic model."""
+    align_stack()
     a4 = K[238]
     a2 = K[239]
     inv_2r = K[240]
@@ -1133,6 +1143,7 @@ def l_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def l_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Power limit, ideal model."""
+    align_stack()
     p_lim = K[231]
     inv_eta_m = K[232]
     pe = K[241]
@@ -1173,6 +1184,7 @@ def l_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def m_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Metering, electromagnetic model."""
+    align_stack()
     inv_kf = K[234]
     r_ohm = K[235]
     inv_eta_c = K[236]
@@ -1236,6 +1248,7 @@ def m_em(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def m_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """Metering, ideal model."""
+    align_stack()
     inv_eta_m = K[232]
     eta_g = K[233]
     for b in range(nblk):
@@ -1281,6 +1294,7 @@ def m_ideal(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
     """ISO filters, accumulators, mode-0 update, lag."""
+    align_stack()
     sk0b0 = K[156]
     sk0b1 = K[157]
     sk0a1 = K[159]
@@ -1638,6 +1652,7 @@ def rest(S, K, nblk, first, ext_on):  # pragma: no cover - compiled
 @nb.njit(**_JIT)
 def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compiled
     """Advance chunk ``ch`` of the candidates over the whole cycle (one thread)."""
+    align_stack()
     z_road = road.z_road
     seg_index = road.seg_index
     seg_dt = road.seg_dt
@@ -1668,7 +1683,12 @@ def run_chunk(ch, road, plant, ctrl, act, run, out):  # pragma: no cover - compi
     fill_constants(K, plant.phi_s, plant.gam_s, plant.phi_a, plant.gam_a, run.sos_k, run.sos_e,
                    corner, body, act, ctrl.hp, plant.lag_decay, float(surfaces.shape[2]),
                    liftoff, pair)
-    S = np.zeros(nblk * NS * W)
+    # S starts on a VECTOR_ALIGN boundary (numpy aligns to 16 bytes only): every row is W
+    # doubles, so each vector load and store of a lane loop then stays in one cache line
+    n_s = nblk * NS * W
+    buf = np.zeros(n_s + VECTOR_ALIGN // 8)
+    lead = (-(buf.ctypes.data // 8)) % (VECTOR_ALIGN // 8)
+    S = buf[lead:lead + n_s]
     pack(S, plant.x0, fuzzy, kind == LQR, ctrl.c_sky, surfaces, ctrl.inv_vs, ctrl.inv_as,
          ctrl.f_max, ctrl.lqr_k, ctrl.lqr_kr, act[A_FLIM], c0, pc, nblk, W)
     # views: the step's road heights are written where the stages read them (see _codegen)
