@@ -93,10 +93,14 @@ def test_divergence_in_both_widths() -> None:
 
 def test_width_follows_chunk_and_setting(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv(kernel.LANES_ENV, "8")
-    assert kernel.lanes_for(kernel.WIDE_MIN_CHUNK) == 8
-    assert kernel.lanes_for(kernel.WIDE_MIN_CHUNK - 1) == 4  # a GA chunk of 20 stays at 4
-    bounds, w = _chunking(64, None, None)
-    assert w == (8 if -(-64 // max(1, len(bounds) - 1)) >= kernel.WIDE_MIN_CHUNK else 4)
+    assert kernel.WIDE_COST < 1.0
+    # padding decides small chunks: 1-4 candidates fill a 4-lane block but not an 8-lane one
+    assert [kernel.lanes_for(c) for c in (1, 4, 8, 20, 32, 128)] == [4, 4, 8, 8, 8, 8]
+    for c in range(1, 130):
+        w = kernel.lanes_for(c)
+        cost = {v: v * -(-c // v) * (kernel.WIDE_COST if v == 8 else 1.0) for v in (4, 8)}
+        assert cost[w] <= cost[4 if w == 8 else 8], c
+    bounds, w = _chunking(40, None, None)
     assert np.all(np.diff(bounds)[:-1] % w == 0)  # whole blocks but the last chunk
     monkeypatch.setenv(kernel.LANES_ENV, "4")
     assert kernel.lanes_for(128) == 4
@@ -125,3 +129,22 @@ def test_stage_frames_are_realigned_in_llvm() -> None:
     assert probe(np.ones(2)) == 2.0
     ir = next(iter(probe.inspect_llvm().values()))
     assert f"alignstack={VECTOR_ALIGN}" in ir or f"alignstack({VECTOR_ALIGN})" in ir
+
+
+def test_a_narrow_chunk_runs_wide_rather_than_compile_a_second_kernel(monkeypatch) -> None:
+    from evride.suspension import ride
+
+    monkeypatch.setenv(kernel.LANES_ENV, "8")
+    monkeypatch.setattr(ride, "_READY", set())
+    monkeypatch.setattr(kernel.RUN_CHUNK[4], "overloads", {})
+    monkeypatch.setattr(ride, "_kernel_cached", lambda lanes=4: False)
+    assert ride._chunking(1, None)[1] == 8  # 4 lanes would need a compile of their own
+    assert ride._chunking(40, None)[1] == 8
+    monkeypatch.setattr(ride, "_kernel_cached", lambda lanes=4: lanes == 4)
+    assert ride._chunking(1, None)[1] == 4  # cached: no compile, and cheaper
+    assert ride._chunking(1, None, 8)[1] == 8  # an explicit width is kept
+    monkeypatch.setattr(ride, "_READY", set())
+    monkeypatch.setenv(kernel.LANES_ENV, "4")
+    monkeypatch.setattr(ride, "_kernel_cached", lambda lanes=4: False)
+    assert ride._chunking(64, None)[1] == 4
+    assert ride._chunking(1, None)[1] == 4

@@ -97,12 +97,15 @@ from ._lanes import (
 
 #: The compiled chunk function of each lane width (numba compiles one on its first call).
 RUN_CHUNK = {_fused_w4.W: _fused_w4.run_chunk, _fused_w8.W: _fused_w8.run_chunk}
-#: Environment variable that fixes the lane width ("4" or "8"; unset or "auto": by the CPU).
+#: Environment variable that sets the preferred lane width ("4" or "8"; unset or "auto": by
+#: the CPU). 4 runs every chunk at 4 lanes; 8 runs the chunks where 8 lanes pay (lanes_for).
 LANES_ENV = "EVRIDE_KERNEL_LANES"
-#: Narrowest chunk that the 8-lane kernel runs: below it, blocks of 8 leave one thread's
-#: chunk wider than the other's (a GA generation of 40 on 2 threads: 24 + 16 instead of
-#: 20 + 20), which costs more than the wider vectors save (benchmarks/README.md).
-WIDE_MIN_CHUNK = 32
+#: Time per lane of the 8-lane kernel relative to the 4-lane one where the CPU prefers it
+#: (fuzzy, one thread, Zen 5: 28.0 against 37.6 ns per candidate-step; benchmarks/README.md).
+#: A chunk runs 8 lanes only where its padded width times this is less than its padded width
+#: at 4 lanes: a chunk of 4 stays at 4 lanes (8 with padding cost more), a GA chunk of 20
+#: runs as 24 at 8 lanes (18 lane-equivalents against 20).
+WIDE_COST = 0.75
 
 __all__ = [
     "DIVERGED_ACCEL_M_S2",
@@ -260,6 +263,15 @@ def preferred_lanes() -> int:
 
 
 def lanes_for(chunk_width: int) -> int:
-    """The lane width of the kernel that runs chunks of ``chunk_width`` candidates."""
+    """The lane width of the kernel that runs chunks of ``chunk_width`` candidates.
+
+    The preferred width (:func:`preferred_lanes`) where it is 4, or where 8 lanes cost less
+    for this chunk, padding of the last block included (:data:`WIDE_COST`).
+    """
+    narrow = LANE_WIDTHS[0]
     wide = preferred_lanes()
-    return wide if chunk_width >= WIDE_MIN_CHUNK else LANE_WIDTHS[0]
+    if wide == narrow:
+        return narrow
+    c = max(1, int(chunk_width))
+    padded = {w: w * -(-c // w) for w in (narrow, wide)}
+    return wide if padded[wide] * WIDE_COST < padded[narrow] else narrow

@@ -446,7 +446,7 @@ def _chunking(n: int, chunk_size: int | None, lanes: int | None = None
         # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
         # then stay in L1/L2), rounded up to whole blocks of the kernel's lanes.
         size = min(128, -(-n // threads))
-        w = _kernel.lanes_for(size) if lanes is None else lanes
+        w = _auto_lanes(size) if lanes is None else lanes
         size = max(1, w * -(-size // w)) if size > w else size
     else:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
@@ -454,8 +454,33 @@ def _chunking(n: int, chunk_size: int | None, lanes: int | None = None
         ):
             raise ParameterError(f"chunk_size={chunk_size!r} must be an integer >= 1")
         size = int(chunk_size)
-        w = _kernel.lanes_for(size) if lanes is None else lanes
+        w = _auto_lanes(size) if lanes is None else lanes
     return np.ascontiguousarray(np.append(np.arange(0, n, size), n).astype(np.int64)), w
+
+
+#: Lane widths whose kernel runs without a compile in this process (loaded or cached).
+_READY: set[int] = set()
+
+
+def _ready(lanes: int) -> bool:
+    """Whether the kernel of ``lanes`` lanes is loaded in this process or in numba's cache."""
+    if lanes not in _READY and (_kernel.RUN_CHUNK[lanes].overloads or _kernel_cached(lanes)):
+        _READY.add(lanes)
+    return lanes in _READY
+
+
+def _auto_lanes(chunk_width: int) -> int:
+    """:func:`.kernel.lanes_for`, but no compile of the 4-lane kernel where 8 lanes are preferred.
+
+    There a narrow chunk (a single recorded run, say) costs more at 8 lanes than at 4, by
+    padding, yet far less than compiling the 4-lane kernel as well: about 11 s cold, as long
+    as many such runs (benchmarks/README.md); and the 8-lane kernel runs every chunk width.
+    So a narrow chunk runs at 4 lanes only once that kernel is loaded or in numba's cache
+    (``compile_kernels()`` compiles both). Both give the same numbers bit for bit.
+    """
+    w = _kernel.lanes_for(chunk_width)
+    wide = _kernel.preferred_lanes()
+    return wide if w != wide and not _ready(w) else w
 
 
 def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
