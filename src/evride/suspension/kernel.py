@@ -233,8 +233,10 @@ def _wide_vectors() -> bool:
     """Whether this CPU runs 512-bit vectors at full width: AMD Zen 4 and later with AVX-512.
 
     Measured (benchmarks/README.md): on a Zen 5 EPYC the 8-lane kernel (one zmm vector per
-    lane loop) takes a fuzzy candidate-step 10 % faster than the 4-lane one; on a Rocket Lake
-    Xeon, whose LLVM tuning prefers 256-bit vectors, it was 2 % slower. Other CPUs keep 4.
+    lane loop) takes a fuzzy candidate-step in 28.0 instead of 37.6 ns. On a Rocket Lake
+    Xeon, whose LLVM tuning prefers 256-bit vectors, it was 2 % slower, measured before the
+    kernel's frames were aligned (which hurt the wider spills more): not measured since, so
+    other CPUs keep 4 lanes (``EVRIDE_KERNEL_LANES=8`` tries 8).
     """
     import llvmlite.binding as llvm  # type: ignore[import-untyped]
 
