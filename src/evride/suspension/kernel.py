@@ -230,7 +230,7 @@ def ride_kernel(road: KernelRoad, plant: KernelPlant, ctrl: KernelController, ac
 
 @functools.cache
 def _wide_vectors() -> bool:
-    """Whether this CPU runs 512-bit vectors at full width: AMD Zen 4 and later with AVX-512.
+    """Whether 8 lanes are the better width here: AMD Zen 4 and later (AVX-512).
 
     Measured (benchmarks/README.md): on a Zen 5 EPYC the 8-lane kernel (one zmm vector per
     lane loop) takes a fuzzy candidate-step in 28.0 instead of 37.6 ns. On a Rocket Lake
@@ -245,8 +245,10 @@ def _wide_vectors() -> bool:
         features = llvm.get_host_cpu_features()
     except Exception:  # pragma: no cover - llvmlite could not read the host
         return False
-    return name.startswith("znver") and name not in ("znver1", "znver2", "znver3") and bool(
-        features.get("avx512f", False))
+    # Zen 1-3 have no AVX-512. Zen 4 executes a 512-bit vector as two 256-bit halves (the
+    # flops per cycle of 256-bit code, in half the instructions), Zen 5 at full width; only
+    # Zen 5 was measured.
+    return name.startswith("znver") and bool(features.get("avx512f", False))
 
 
 def preferred_lanes() -> int:

@@ -472,10 +472,10 @@ def _ready(lanes: int) -> bool:
 def _auto_lanes(chunk_width: int) -> int:
     """:func:`.kernel.lanes_for`, but no compile of the 4-lane kernel where 8 lanes are preferred.
 
-    There a narrow chunk (a single recorded run, say) costs more at 8 lanes than at 4, by
-    padding, yet far less than compiling the 4-lane kernel as well: about 11 s cold, as long
-    as many such runs (benchmarks/README.md); and the 8-lane kernel runs every chunk width.
-    So a narrow chunk runs at 4 lanes only once that kernel is loaded or in numba's cache
+    There a narrow chunk (a single recorded run, say) costs more at 8 lanes than at 4, through
+    padding, but much less than compiling a second kernel: about 11 s cold, the time of some
+    fifty single runs (benchmarks/README.md). The 8-lane kernel runs chunks of every width,
+    so a narrow chunk runs at 4 lanes only once that kernel is loaded or in numba's cache
     (``compile_kernels()`` compiles both). Both give the same numbers bit for bit.
     """
     w = _kernel.lanes_for(chunk_width)
