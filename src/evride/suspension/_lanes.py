@@ -169,7 +169,8 @@ def _make_align_stack() -> Any:
             attrs = builder.function.attributes
             attrs.alignstack = VECTOR_ALIGN
             # llvmlite writes no attributes, alignstack included, for an empty set: add one
-            # that changes nothing here (the stages call no code that could use a red zone).
+            # that costs nothing here. noredzone only forbids data below the stack pointer,
+            # and these functions allocate a realigned frame of their own anyway.
             attrs.add("noredzone")
             return context.get_dummy_value()
 
