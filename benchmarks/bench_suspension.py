@@ -59,6 +59,8 @@ SEED = 1
 WINDOW_STARTS_S = (300.0, 800.0, 1250.0, 1650.0)
 TARGET_EVALS_PER_S = 150.0
 TARGET_SPEEDUP = 20_000.0
+#: Issue 11: fuzzy at P = 64 on the whole cycle, as a % of the same run's DGEMM.
+TARGET_PCT_OF_DGEMM = 40.0
 
 # The 4-lane kernel (what a first `evride reproduce` compiles), then the 8-lane one where this
 # CPU runs wide chunks with it (0 s where it does not).
@@ -322,6 +324,9 @@ def main(argv: list[str] | None = None) -> int:
         "pct_of_dgemm_cpu": {k: 100.0 * fl[k] / ns[k] * threads / dg
                              for k in ("passive", "skyhook", "fuzzy")},
     }
+    results["targets"]["pct_of_dgemm_fuzzy_p64"] = TARGET_PCT_OF_DGEMM
+    results["targets"]["pct_of_dgemm_met"] = (results["flops"]["fuzzy_p64_pct_of_dgemm"]
+                                              >= TARGET_PCT_OF_DGEMM)
     results["load_average_end"] = list(os.getloadavg())
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
@@ -383,7 +388,10 @@ def print_table(r: dict) -> None:
     for row in r["curve"]:
         print(f"{row['P']:<6}{row['evals_per_s']:>8.1f}{row['median_s']:>11.3f}")
     t = r["targets"]
-    print(f"\ntarget >= {t['evals_per_s_batched']:g} evals/s batched: "
+    if "pct_of_dgemm_met" in t:
+        print(f"\ntarget fuzzy P=64 >= {t['pct_of_dgemm_fuzzy_p64']:g} % of DGEMM (issue 11): "
+              f"{'met' if t['pct_of_dgemm_met'] else 'MISSED'}")
+    print(f"target >= {t['evals_per_s_batched']:g} evals/s batched (absolute, older): "
           f"{'met' if t['evals_per_s_met'] else 'MISSED'}; "
           f"target >= {t['speedup']:g}x reference: {'met' if t['speedup_met'] else 'MISSED'}")
 
