@@ -53,7 +53,7 @@ def test_warm_cache_prints_nothing(monkeypatch):
     fresh = _terminal(monkeypatch)
     monkeypatch.setattr(ride, "_kernel_cached", lambda lanes=4: True)
     monkeypatch.setattr(kernel.RUN_CHUNK[4], "overloads", {})
-    ride._announce_compile()
+    ride._announce_compile(4)
     assert fresh.getvalue() == ""
 
 
@@ -62,7 +62,7 @@ def test_not_a_terminal_prints_nothing(monkeypatch):
     monkeypatch.setattr(ride, "_kernel_cached", lambda lanes=4: False)
     err = io.StringIO()
     monkeypatch.setattr(ride.sys, "stderr", err)
-    ride._announce_compile()
+    ride._announce_compile(4)
     assert err.getvalue() == ""
 
 

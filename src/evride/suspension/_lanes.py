@@ -23,6 +23,8 @@ from typing import Any
 
 import numba as nb
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
 from .layout import (
     A_EM,
@@ -147,40 +149,31 @@ JIT: dict[str, Any] = {"cache": True, "nogil": True, "boundscheck": False}
 VECTOR_ALIGN = 64
 
 
-def _make_align_stack() -> Any:
-    from numba import types
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def align_stack(typingctx):  # type: ignore[no-untyped-def]
-        """Make the calling function realign its stack frame to :data:`VECTOR_ALIGN` bytes.
-
-        The stages keep more vector constants than there are registers and spill them to
-        the stack. LLVM aligns those spill slots only in a function whose frame it realigns,
-        and it decides that before register allocation, so without this a 32- or 64-byte
-        vector spilled at a 16-byte aligned slot straddles two cache lines on every reload.
-        Where the slots fell then depended on the stack address at entry, which the kernel
-        does not choose (the OS randomises it per process): the same build took a
-        candidate-step 10.0 or 15 ns in different processes (benchmarks/README.md).
-        """
-        sig = types.void()
-
-        def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-            attrs = builder.function.attributes
-            attrs.alignstack = VECTOR_ALIGN
-            # llvmlite writes no attributes, alignstack included, for an empty set: add one
-            # that costs nothing here. noredzone only forbids data below the stack pointer,
-            # and these functions allocate a realigned frame of their own anyway.
-            attrs.add("noredzone")
-            return context.get_dummy_value()
-
-        return sig, codegen
-
-    return align_stack
-
-
 #: Called first in every stage and in ``run_chunk`` of the generated kernels.
-align_stack = _make_align_stack()
+@intrinsic
+def align_stack(typingctx):  # type: ignore[no-untyped-def]
+    """Make the calling function realign its stack frame to :data:`VECTOR_ALIGN` bytes.
+
+    The stages keep more vector constants than there are registers and spill them to
+    the stack. LLVM aligns those spill slots only in a function whose frame it realigns,
+    and it decides that before register allocation, so without this a 32- or 64-byte
+    vector spilled at a 16-byte aligned slot straddles two cache lines on every reload.
+    Where the slots fell then depended on the stack address at entry, which the kernel
+    does not choose (the OS randomises it per process): the same build took a
+    candidate-step 10.0 or 15 ns in different processes (benchmarks/README.md).
+    """
+    sig = types.void()
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        attrs = builder.function.attributes
+        attrs.alignstack = VECTOR_ALIGN
+        # llvmlite writes no attributes, alignstack included, for an empty set: add one
+        # that costs nothing here. noredzone only forbids data below the stack pointer,
+        # and these functions allocate a realigned frame of their own anyway.
+        attrs.add("noredzone")
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
 @nb.njit(**JIT)

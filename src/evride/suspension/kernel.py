@@ -211,9 +211,7 @@ def ride_kernel(road: KernelRoad, plant: KernelPlant, ctrl: KernelController, ac
         Written: recorded signals of candidate 0, accumulators (``ACC_*`` columns), mean
         electric actuator power per cycle interval, divergence flag and step.
     """
-    if run.lanes not in RUN_CHUNK:
-        raise ParameterError(f"lanes={run.lanes!r}: the kernel is generated for {LANE_WIDTHS}")
-    _run_chunk = RUN_CHUNK[run.lanes]
+    _run_chunk = RUN_CHUNK[check_lanes(run.lanes)]
     n_chunks = run.chunk_bounds.shape[0] - 1
     threads = min(n_chunks, max(1, nb.get_num_threads()))
     if threads <= 1:
@@ -249,6 +247,14 @@ def _wide_vectors() -> bool:
     # flops per cycle of 256-bit code, in half the instructions), Zen 5 at full width; only
     # Zen 5 was measured.
     return name.startswith("znver") and bool(features.get("avx512f", False))
+
+
+def check_lanes(lanes: int) -> int:
+    """``lanes`` if a kernel of that width exists, else a :class:`ParameterError` naming them."""
+    if lanes not in RUN_CHUNK:
+        raise ParameterError(
+            f"lanes={lanes!r}: allowed are {', '.join(map(str, LANE_WIDTHS))}")
+    return int(lanes)
 
 
 def preferred_lanes() -> int:

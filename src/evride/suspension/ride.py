@@ -437,24 +437,23 @@ def _check_wheel_inputs(wi: Any, dt: float, cycle: DriveCycle
 def _chunking(n: int, chunk_size: int | None, lanes: int | None = None
               ) -> tuple[np.ndarray, int]:
     """Chunk bounds of ``n`` candidates and the lane width of the kernel that runs them
-    (``lanes``, or :func:`.kernel.lanes_for` the chunk width)."""
-    if lanes is not None and lanes not in _kernel.LANE_WIDTHS:
-        raise ParameterError(
-            f"lanes={lanes!r}: allowed are {', '.join(map(str, _kernel.LANE_WIDTHS))}")
-    if chunk_size is None:
-        threads = max(1, numba.get_num_threads())
-        # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
-        # then stay in L1/L2), rounded up to whole blocks of the kernel's lanes.
-        size = min(128, -(-n // threads))
-        w = _auto_lanes(size) if lanes is None else lanes
-        size = max(1, w * -(-size // w)) if size > w else size
-    else:
+    (``lanes``, or :func:`_auto_lanes` of the chunk width)."""
+    if lanes is not None:
+        _kernel.check_lanes(lanes)
+    explicit = chunk_size is not None
+    if explicit:
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or (
             chunk_size < 1
         ):
             raise ParameterError(f"chunk_size={chunk_size!r} must be an integer >= 1")
         size = int(chunk_size)
-        w = _auto_lanes(size) if lanes is None else lanes
+    else:
+        # One chunk per thread, but not wider than 128 candidates (the chunk's work arrays
+        # then stay in L1/L2), rounded up below to whole blocks of the kernel's lanes.
+        size = min(128, -(-n // max(1, numba.get_num_threads())))
+    w = _auto_lanes(size) if lanes is None else lanes
+    if not explicit and size > w:
+        size = w * -(-size // w)
     return np.ascontiguousarray(np.append(np.arange(0, n, size), n).astype(np.int64)), w
 
 
@@ -481,11 +480,6 @@ def _auto_lanes(chunk_width: int) -> int:
     w = _kernel.lanes_for(chunk_width)
     wide = _kernel.preferred_lanes()
     return wide if w != wide and not _ready(w) else w
-
-
-def _chunk_bounds(n: int, chunk_size: int | None) -> np.ndarray:
-    """The chunk bounds of :func:`_chunking`."""
-    return _chunking(n, chunk_size)[0]
 
 
 def _run(setup: RideSetup, batch: ControllerBatch, rec_stride: int, chunk_size: int | None,
@@ -570,7 +564,7 @@ _COMPILE_NOTICE_DONE: set[int] = set()
 COMPILE_NOTICE = "compiling the ride kernel (first run only) …"
 
 
-def _kernel_cached(lanes: int = 4) -> bool:
+def _kernel_cached(lanes: int) -> bool:
     """Whether numba's on-disk cache holds the ride kernel of ``lanes`` lanes (a warm start).
 
     Reads the cache index of its ``run_chunk`` (numba's own, stamped with the source's
@@ -583,7 +577,7 @@ def _kernel_cached(lanes: int = 4) -> bool:
         return True
 
 
-def _announce_compile(lanes: int = 4) -> None:
+def _announce_compile(lanes: int) -> None:
     """Print :data:`COMPILE_NOTICE` on stderr before a cold compile, once per process and width.
 
     A cold compile takes tens of seconds (benchmarks/README.md); without a word a first-time
@@ -797,10 +791,8 @@ def compile_kernels(lanes: int | None = None) -> float:
     float
         Seconds spent, i.e. the compile time on a cold cache and the load time on a warm one.
     """
-    if lanes is not None and lanes not in _kernel.LANE_WIDTHS:
-        raise ParameterError(
-            f"lanes={lanes!r}: allowed are {', '.join(map(str, _kernel.LANE_WIDTHS))}")
-    widths = sorted({4, _kernel.preferred_lanes()}) if lanes is None else [int(lanes)]
+    # _run checks an explicit width (ParameterError naming the widths there are)
+    widths = sorted({4, _kernel.preferred_lanes()}) if lanes is None else [lanes]
     started = time.perf_counter()
     params = Parameters()
     dt = params.simulation.dt_s
